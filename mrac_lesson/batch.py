@@ -19,7 +19,7 @@ from .dynamics import STOP_OK, rk4_batch
 from .errors import MRACInputError
 from .references import make_reference, sample_reference
 from .simulation import DEFAULT_BOUND, time_grid
-from .validation import as_bound, as_finite_vector, as_sign, as_spd_matrix
+from .validation import as_bound, as_finite_scalar, as_finite_vector, as_sign, as_spd_matrix
 
 __all__ = ["BatchResult", "simulate_batch"]
 
@@ -80,18 +80,27 @@ class BatchResult:
         return self.sign != np.sign(self.bp)
 
 
-def _per_run(value, runs, parameter, check):
-    arr = np.asarray(value, dtype=float)
-    rows = [check(v) for v in (arr if arr.ndim and arr.shape[0] == runs and runs > 1 else [arr] * runs)]
-    return np.ascontiguousarray(rows)
-
-
-def _batch_size(**values):
-    sizes = {name: np.shape(v)[0] for name, v in values.items() if np.ndim(v) >= 1}
-    distinct = set(sizes.values())
-    if len(distinct) > 1:
+def _sweep_length(**values) -> int:
+    """Number of runs implied by the swept values: ``(name, value, item_ndim)`` triples."""
+    sizes = {name: np.shape(v)[0] for name, (v, item_ndim) in values.items() if np.ndim(v) > item_ndim}
+    if len(set(sizes.values())) > 1:
         raise MRACInputError(sorted(sizes)[-1], f"sweep lengths disagree: {sizes}")
-    return distinct.pop() if distinct else 1
+    return next(iter(sizes.values()), 1)
+
+
+def _per_run(value, runs: int, item_ndim: int, check) -> np.ndarray:
+    """Broadcast ``value`` to ``runs`` items of ``item_ndim`` dimensions, each passed through ``check``."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == item_ndim:
+        arr = np.broadcast_to(arr, (runs,) + arr.shape)
+    return np.ascontiguousarray([check(item) for item in arr], dtype=float)
+
+
+def _checked_bp(value) -> float:
+    b_p = float(value)
+    if not np.isfinite(b_p) or b_p == 0.0:
+        raise MRACInputError("bp", f"every b_p must be finite and nonzero, got {b_p:g}")
+    return b_p
 
 
 def simulate_batch(*, bp=2.0, sign=1.0, gamma=None, x0=None, ref_amplitude=1.0, plant_a=(1.0, 1.2),
@@ -104,7 +113,8 @@ def simulate_batch(*, bp=2.0, sign=1.0, gamma=None, x0=None, ref_amplitude=1.0, 
     bp, sign, ref_amplitude : float or (N,) array_like
         Plant gain, implemented sign and reference amplitude of each run.
     gamma : (n + 1,) or (N, n + 1) array_like, optional
-        Diagonal adaptation gains (one row per run); default ``diag(8, ..., 8, 5)``.
+        Diagonals of the adaptation gains (one row per run); default
+        ``diag(8, ..., 8, 5)``. Sweeps take diagonal gains only.
     x0 : (n,) or (N, n) array_like, optional
         Plant initial states; default the lesson's ``(0.7, -0.4)``.
     plant_a, model_a, bm, Q, t_final, dt, reference, ref_frequency, bound
@@ -125,26 +135,12 @@ def simulate_batch(*, bp=2.0, sign=1.0, gamma=None, x0=None, ref_amplitude=1.0, 
     n = shared.order
     gamma = default_gamma(n) if gamma is None else gamma
     x0 = default_x0(n) if x0 is None else x0
-    gamma_runs = np.asarray(gamma, dtype=float)
-    x0_runs = np.asarray(x0, dtype=float)
-    runs = _batch_size(bp=bp, sign=sign, ref_amplitude=ref_amplitude,
-                       gamma=gamma_runs if gamma_runs.ndim == 2 else [], x0=x0_runs if x0_runs.ndim == 2 else [])
-    runs = max(runs, 1)
-
-    def checked_bp(v):
-        v = float(v)
-        if not np.isfinite(v) or v == 0.0:
-            raise MRACInputError("bp", f"every b_p must be finite and nonzero, got {v:g}")
-        return v
-
-    bp_runs = _per_run(np.broadcast_to(bp, (runs,)) if np.ndim(bp) == 0 else bp, runs, "bp", checked_bp)
-    sign_runs = _per_run(np.broadcast_to(sign, (runs,)) if np.ndim(sign) == 0 else sign, runs, "sign", as_sign)
-    amp_runs = _per_run(np.broadcast_to(ref_amplitude, (runs,)) if np.ndim(ref_amplitude) == 0 else ref_amplitude,
-                        runs, "ref_amplitude", lambda v: as_finite_vector([v], "ref_amplitude")[0])
-    G = _per_run(gamma_runs if gamma_runs.ndim == 2 else [gamma_runs] * runs, runs, "gamma",
-                 lambda g: as_spd_matrix(g, "gamma", n + 1))
-    X0 = _per_run(x0_runs if x0_runs.ndim == 2 else [x0_runs] * runs, runs, "x0",
-                  lambda v: as_finite_vector(v, "x0", n))
+    runs = _sweep_length(bp=(bp, 0), sign=(sign, 0), ref_amplitude=(ref_amplitude, 0), gamma=(gamma, 1), x0=(x0, 1))
+    bp_runs = _per_run(bp, runs, 0, _checked_bp)
+    sign_runs = _per_run(sign, runs, 0, as_sign)
+    amp_runs = _per_run(ref_amplitude, runs, 0, lambda v: as_finite_scalar(v, "ref_amplitude"))
+    G = _per_run(gamma, runs, 1, lambda g: as_spd_matrix(as_finite_vector(g, "gamma", n + 1), "gamma", n + 1))
+    X0 = _per_run(x0, runs, 1, lambda v: as_finite_vector(v, "x0", n))
     bound = as_bound(bound)
 
     t, h = time_grid(t_final, dt)

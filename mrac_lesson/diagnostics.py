@@ -20,7 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import rhs_along
+from numba import njit
+
+from .dynamics import closed_loop_rhs
 
 __all__ = ["Diagnostics", "compute_diagnostics"]
 
@@ -39,8 +41,58 @@ class Diagnostics:
     z_dot: np.ndarray
 
 
+@njit(cache=True)
+def _along(z, r, params, P, Q, Gamma_inv, theta_star, z_dot, u, sigma_e, theta_tilde, V, V_dot, dissipation,
+           mixed):
+    """Fill the diagnostic arrays sample by sample (compiled; see :func:`compute_diagnostics`)."""
+    b_p = params[1]
+    sign_b = params[6]
+    abs_bp = abs(b_p)
+    coeff = b_p - abs_bp * sign_b
+    n = P.shape[0]
+    m = n + 1
+    e = np.empty(n)
+    for k in range(z.shape[0]):
+        u[k], sigma_e[k] = closed_loop_rhs(z[k], r[k], params, z_dot[k])
+        for i in range(n):
+            e[i] = z[k, i] - z[k, n + i]
+        for i in range(m):
+            theta_tilde[k, i] = z[k, 2 * n + i] - theta_star[i]
+        ePe = 0.0
+        eQe = 0.0
+        Pe_edot = 0.0
+        for i in range(n):
+            Pe_i = 0.0
+            Qe_i = 0.0
+            for j in range(n):
+                Pe_i += P[i, j] * e[j]
+                Qe_i += Q[i, j] * e[j]
+            ePe += e[i] * Pe_i
+            eQe += e[i] * Qe_i
+            Pe_edot += Pe_i * (z_dot[k, i] - z_dot[k, n + i])
+        tGt = 0.0
+        tG_thdot = 0.0
+        t_omega = theta_tilde[k, n] * r[k]
+        for i in range(m):
+            Gt_i = 0.0
+            for j in range(m):
+                Gt_i += Gamma_inv[i, j] * theta_tilde[k, j]
+            tGt += theta_tilde[k, i] * Gt_i
+            tG_thdot += Gt_i * z_dot[k, 2 * n + i]
+        for i in range(n):
+            t_omega += theta_tilde[k, i] * z[k, i]
+        V[k] = 0.5 * ePe + 0.5 * abs_bp * tGt
+        V_dot[k] = Pe_edot + abs_bp * tG_thdot
+        dissipation[k] = -0.5 * eQe
+        mixed[k] = coeff * sigma_e[k] * t_omega
+
+
 def compute_diagnostics(z, r, loop) -> Diagnostics:
     """Evaluate the proof's signals along ``z`` (samples by rows) with commands ``r``.
+
+    ``V_dot`` is ``grad V . z_dot`` with ``dV/dx = P e``, ``dV/dx_m = -P e`` and
+    ``dV/dtheta_hat = |b_p| Gamma^-1 theta_tilde``, where ``z_dot`` comes from
+    :func:`~mrac_lesson.dynamics.closed_loop_rhs`.
 
     Parameters
     ----------
@@ -51,27 +103,11 @@ def compute_diagnostics(z, r, loop) -> Diagnostics:
     loop : ClosedLoop
         The loop that produced ``z`` (gives ``P``, ``Q``, ``Gamma``, ``theta*``, ``b_p``).
     """
-    n = loop.order
     z = np.ascontiguousarray(z, dtype=float)
     r = np.ascontiguousarray(r, dtype=float)
-    N = z.shape[0]
-    z_dot = np.empty_like(z)
-    u = np.empty(N)
-    sigma_e = np.empty(N)
-    rhs_along(z, r, loop.params, z_dot, u, sigma_e)
-
-    x, xm, theta = z[:, :n], z[:, n:2 * n], z[:, 2 * n:]
-    e = x - xm
-    theta_tilde = theta - loop.theta_star
-    abs_bp = abs(loop.plant.b_p)
-    Gamma_inv = np.linalg.inv(loop.Gamma)
-    Pe = e @ loop.P
-    Gi_tt = theta_tilde @ Gamma_inv
-    V = 0.5 * np.einsum("ki,ki->k", Pe, e) + 0.5 * abs_bp * np.einsum("ki,ki->k", Gi_tt, theta_tilde)
-    e_dot = z_dot[:, :n] - z_dot[:, n:2 * n]
-    V_dot = np.einsum("ki,ki->k", Pe, e_dot) + abs_bp * np.einsum("ki,ki->k", Gi_tt, z_dot[:, 2 * n:])
-    dissipation = -0.5 * np.einsum("ki,ij,kj->k", e, loop.Q, e)
-    omega = np.column_stack([x, r])
-    coeff = loop.plant.b_p - abs_bp * loop.sign_b
-    mixed = coeff * sigma_e * np.einsum("ki,ki->k", theta_tilde, omega)
-    return Diagnostics(u, sigma_e, theta_tilde, V, V_dot, dissipation, mixed, z_dot)
+    N, n = z.shape[0], loop.order
+    out = dict(z_dot=np.empty_like(z), u=np.empty(N), sigma_e=np.empty(N), theta_tilde=np.empty((N, n + 1)),
+               V=np.empty(N), V_dot=np.empty(N), dissipation=np.empty(N), mixed_term=np.empty(N))
+    _along(z, r, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star, out["z_dot"], out["u"],
+           out["sigma_e"], out["theta_tilde"], out["V"], out["V_dot"], out["dissipation"], out["mixed_term"])
+    return Diagnostics(**out)

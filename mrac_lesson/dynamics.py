@@ -35,7 +35,6 @@ __all__ = [
     "rk4_integrate",
     "rk4_final",
     "rk4_batch",
-    "rhs_along",
     "STOP_OK",
     "STOP_NONFINITE",
     "STOP_BOUND",
@@ -46,7 +45,7 @@ STOP_NONFINITE = 1
 STOP_BOUND = 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def closed_loop_rhs(z, r, params, dz):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.
 
@@ -65,34 +64,37 @@ def closed_loop_rhs(z, r, params, dz):
     """
     A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b = params
     n = A_p.shape[0]
-    # u = theta_hat^T omega and sigma_e = e^T P b0
-    u = 0.0
+    x = z[:n]
+    x_m = z[n:2 * n]
+    theta_hat = z[2 * n:]
+    # omega = [x; r],  u = theta_hat^T omega,  sigma_e = e^T P b0
+    u = theta_hat[n] * r
     sigma_e = 0.0
     for i in range(n):
-        u += z[2 * n + i] * z[i]
-        sigma_e += (z[i] - z[n + i]) * Pb0[i]
-    u += z[3 * n] * r
-    # plant and reference model
+        u += theta_hat[i] * x[i]
+        sigma_e += (x[i] - x_m[i]) * Pb0[i]
+    # x_dot = A_p x + b_p b0 u,  x_m_dot = A_m x_m + b_m b0 r
     for i in range(n):
         acc_p = 0.0
         acc_m = 0.0
         for j in range(n):
-            acc_p += A_p[i, j] * z[j]
-            acc_m += A_m[i, j] * z[n + j]
+            acc_p += A_p[i, j] * x[j]
+            acc_m += A_m[i, j] * x_m[j]
         dz[i] = acc_p
         dz[n + i] = acc_m
     dz[n - 1] += b_p * u
     dz[2 * n - 1] += b_m * r
-    # sign-corrected adaptive law
+    # theta_hat_dot = -s_hat Gamma omega sigma_e
+    gain = -sign_b * sigma_e
     for i in range(n + 1):
         acc = Gamma[i, n] * r
         for j in range(n):
-            acc += Gamma[i, j] * z[j]
-        dz[2 * n + i] = -sign_b * acc * sigma_e
+            acc += Gamma[i, j] * x[j]
+        dz[2 * n + i] = gain * acc
     return u, sigma_e
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rk4_step(z, r0, r_half, r1, h, params, k1, k2, k3, k4, tmp, z_next):
     """One classical fourth-order Runge-Kutta step of the closed loop (lesson section 8).
 
@@ -114,7 +116,7 @@ def rk4_step(z, r0, r_half, r1, h, params, k1, k2, k3, k4, tmp, z_next):
         z_next[i] = z[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _check(z, bound):
     """STOP_NONFINITE, STOP_BOUND or STOP_OK for the sample ``z``."""
     for i in range(z.shape[0]):
@@ -212,17 +214,3 @@ def rk4_batch(z0, r_grid, amplitude, h, steps, A_p, b_p, A_m, b_m, Pb0, Gamma, s
         code[j] = c
         peak_e[j] = pe
         peak_u[j] = pu
-
-
-@njit(cache=True)
-def rhs_along(z_traj, r_samples, params, dz_traj, u_out, sigma_out):
-    """Evaluate :func:`closed_loop_rhs` at every sample of a trajectory.
-
-    Fills ``dz_traj`` (the ``z_dot`` actually integrated), ``u_out`` and
-    ``sigma_out``; the diagnostics of :mod:`mrac_lesson.diagnostics` are built
-    from these.
-    """
-    for k in range(z_traj.shape[0]):
-        u, s = closed_loop_rhs(z_traj[k], r_samples[k], params, dz_traj[k])
-        u_out[k] = u
-        sigma_out[k] = s
