@@ -71,19 +71,19 @@ def main():
         ("simulate_batch, 1,000 runs", f"{t_batch:9.3f} s", f"{1000 * t_numpy / t_batch:.0f}x"),
         ("compiled loop vs the lesson's C++ (0.6 ms)", f"{t_loop * 1e3 / LESSON_CPP_MS:9.2f} x C++", ""),
     ]
-    try:
-        from mrac_lesson.explorer import Explorer
+    from mrac_lesson.explorer import Explorer
 
-        explorer = Explorer()
-        gammas = iter(np.geomspace(1.0, 50.0, 1000))
-
-        def update():
-            explorer.controls["gamma_scale"].value = float(next(gammas))
-
-        t_update = median_time(update, 40)
-        rows.append(("explorer update (simulate + redraw)", f"{t_update * 1e3:9.1f} ms", ""))
-    except ImportError:  # pragma: no cover - explorer needs ipywidgets
-        pass
+    # A slider drag, one slider step at a time: Gamma scale from 0.1 to 10, then b_p from 0.5 to 4.
+    explorer = Explorer()
+    drag = [("gamma_scale", float(v)) for v in 10.0 ** np.arange(-1.0, 1.0001, 0.05)]
+    drag += [("bp", float(v)) for v in np.round(np.arange(0.5, 4.0001, 0.1), 1)]
+    updates = []
+    for name, value in drag:
+        t0 = time.perf_counter()
+        explorer.controls[name].value = value
+        updates.append(time.perf_counter() - t0)
+    rows.append((f"explorer update, median of a {len(drag)}-step slider drag", f"{statistics.median(updates) * 1e3:9.1f} ms", ""))
+    rows.append(("explorer update, slowest (full redraw of axes and ticks)", f"{max(updates) * 1e3:9.1f} ms", ""))
 
     with tempfile.TemporaryDirectory() as cache:
         cold = first_call_seconds(cache)

@@ -22,6 +22,7 @@ sec. 5-6  V, V_dot, mixed term            :mod:`mrac_lesson.diagnostics`
 sec. 7-8  example, RK4 / RK45             :mod:`mrac_lesson.simulation`
 sec. 8  CSV schema                        :mod:`mrac_lesson.export`
 sec. 15  monitors, polarity flip          :mod:`mrac_lesson.monitoring`
+sliders for Gamma, b_p, s_b               :mod:`mrac_lesson.explorer`
 sweeps over many parameter sets           :mod:`mrac_lesson.batch`
 figures                                   :mod:`mrac_lesson.plotting`
 ========================================  ===============================
@@ -38,6 +39,17 @@ from .systems import (CanonicalPlant, ReferenceModel, SignDefiniteSet, canonical
                       high_frequency_gain, input_vector, relative_degree)
 
 __version__ = "0.1.0"
+
+_SUBMODULES = {"explorer", "monitoring", "plotting", "notebook_runner"}
+
+
+def __getattr__(name):
+    """Import the heavier submodules (widgets, figures) on first use: ``ml.explorer``, ``ml.plotting``."""
+    if name in _SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "AdaptiveController", "BatchResult", "CanonicalPlant", "ClosedLoop", "DivergenceError", "MRACInputError",

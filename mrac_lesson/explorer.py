@@ -73,6 +73,19 @@ def _sticky_ylim(ax, lo: float, hi: float) -> bool:
     return True
 
 
+def _log_slider(value: float, lo: float, hi: float, step: float = 0.05, **kwargs):
+    """A FloatLogSlider on ``[lo, hi]`` whose grid of exponents passes through ``log10(value)``.
+
+    The browser snaps a slider's value to its grid and sends the snapped value
+    back; with the default on the grid the lesson's example stays exact.
+    """
+    centre = np.log10(value)
+    below = np.floor((centre - np.log10(lo)) / step + 1e-9)
+    above = np.floor((np.log10(hi) - centre) / step + 1e-9)
+    return widgets.FloatLogSlider(value=value, base=10, min=centre - below * step, max=centre + above * step,
+                                  step=step, readout_format=".3g", **kwargs)
+
+
 def _v_dot_held(result) -> bool:
     """True when the chain-rule V_dot stayed <= 0 along the run (to rounding)."""
     scale = max(1.0, float(np.max(np.abs(result.V_dot))))
@@ -135,21 +148,18 @@ class Explorer:
         c = {}
         labels = [f"Γ x{i + 1}" for i in range(self.n)] + ["Γ r"]
         for i, (label, value) in enumerate(zip(labels, default_gamma(self.n))):
-            c[f"gamma_{i}"] = widgets.FloatLogSlider(value=value, base=10, min=-2, max=2, step=0.05,
-                                                     description=label, readout_format=".3g", **slider)
-        c["gamma_scale"] = widgets.FloatLogSlider(value=1.0, base=10, min=-2, max=2, step=0.05,
-                                                  description="Γ scale", readout_format=".3g", **slider)
+            c[f"gamma_{i}"] = _log_slider(float(value), 0.01, 100.0, description=label, **slider)
+        c["gamma_scale"] = _log_slider(1.0, 0.01, 100.0, description="Γ scale", **slider)
         c["bp"] = widgets.SelectionSlider(options=BP_VALUES, value=LESSON["bp"], description="b_p (plant)",
                                           **slider)
-        c["sign"] = widgets.ToggleButtons(options=[("s_b = +1", 1.0), ("s_b = -1", -1.0)], value=1.0,
-                                          description="implemented", style={"description_width": "7em",
-                                                                            "button_width": "6em"})
+        c["sign"] = widgets.ToggleButtons(options=[("+1", 1.0), ("-1", -1.0)], value=1.0,
+                                          description="s_b (law)", tooltips=["s_b = +1", "s_b = -1"],
+                                          style={"description_width": "7em", "button_width": "4em"})
         c["reference"] = widgets.Dropdown(options=REFERENCE_KINDS, value="step", description="reference",
                                           style={"description_width": "7em"})
         c["ref_amplitude"] = widgets.FloatSlider(value=1.0, min=0.1, max=3.0, step=0.1, description="amplitude",
                                                  **slider)
-        c["ref_frequency"] = widgets.FloatLogSlider(value=0.2, base=10, min=-2, max=0.7, step=0.05,
-                                                    description="frequency (Hz)", readout_format=".3g", **slider)
+        c["ref_frequency"] = _log_slider(0.2, 0.01, 5.0, description="frequency (Hz)", **slider)
         c["t_final"] = widgets.FloatSlider(value=20.0, min=2.0, max=60.0, step=1.0, description="t_final (s)",
                                            **slider)
         c["reset"] = widgets.Button(description="reset to the lesson's example", icon="undo",
