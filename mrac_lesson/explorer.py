@@ -13,6 +13,7 @@ Figures: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` dashed;
 
 from __future__ import annotations
 
+import contextlib
 import io
 
 import ipywidgets as widgets
@@ -26,10 +27,13 @@ from .errors import MRACInputError
 from .plotting import TIME_LABEL, parameter_labels
 from .references import REFERENCE_KINDS
 from .simulation import simulate
+from .systems import SignDefiniteSet
 
-__all__ = ["Explorer", "explore", "BP_VALUES"]
+__all__ = ["Explorer", "explore", "BP_VALUES", "B_MINUS", "B_PLUS"]
 
-#: Values of the b_p slider: -5 ... -0.1 and 0.1 ... 5 in steps of 0.1 (zero excluded).
+#: The slider's admissible sets: b_p in B- = [-5, -0.1] or B+ = [0.1, 5].
+B_MINUS, B_PLUS = SignDefiniteSet(-5.0, -0.1), SignDefiniteSet(0.1, 5.0)
+#: Values of the b_p slider: B- and B+ in steps of 0.1 (zero excluded).
 BP_VALUES = tuple(float(v) for v in np.round(np.concatenate([np.arange(-50, 0), np.arange(1, 51)]) * 0.1, 1))
 LESSON = dict(bp=2.0, sign=1.0, reference="step", ref_amplitude=1.0, ref_frequency=0.2, t_final=20.0)
 
@@ -128,6 +132,7 @@ class Explorer:
         self.result = None
         self.last_error = None
         self.updates = 0
+        self._holding = False
         self._build_controls()
         self._build_figure(width, height, dpi)
         self.status = widgets.HTML(layout=widgets.Layout(min_height="2.5em"))
@@ -238,20 +243,17 @@ class Explorer:
                 c[name].value = value
         self.update()
 
+    @contextlib.contextmanager
     def _held(self):
-        explorer = self
-
-        class _Hold:
-            def __enter__(self):
-                explorer._holding = True
-
-            def __exit__(self, *exc):
-                explorer._holding = False
-
-        return _Hold()
+        """Change several controls with a single redraw at the end."""
+        self._holding = True
+        try:
+            yield
+        finally:
+            self._holding = False
 
     def _on_change(self, _change):
-        if not getattr(self, "_holding", False):
+        if not self._holding:
             self.update()
 
     # drawing -----------------------------------------------------------------
@@ -261,28 +263,22 @@ class Explorer:
         self.last_error = None
         params = self.parameters()
         bp = params["bp"]
-        kind = "B+" if bp > 0 else "B-"
-        lo, hi = (BP_VALUES[0], -BP_VALUES[-1] / 50) if bp < 0 else (BP_VALUES[-1] / 50, BP_VALUES[-1])
-        self.admissible.value = (f"<small>admissible set {kind} = [{lo:g}, {hi:g}] (zero excluded); "
-                                 f"sgn b_p = {np.sign(bp):+.0f}</small>")
+        kind, B = ("B+", B_PLUS) if bp in B_PLUS else ("B-", B_MINUS)
+        self.admissible.value = (f"<small>admissible set {kind} = [{B.b_lo:g}, {B.b_hi:g}] (zero excluded); "
+                                 f"sgn b_p = {B.sign_b:+.0f}</small>")
         try:
-            result = simulate(**params)
-        except MRACInputError as exc:
+            self.result = simulate(**params)
+        except Exception as exc:  # shown in the status line: a student never sees a traceback
             self.result = None
             self._clear_lines()
-            self.status.value = f"<b style='color:#b00'>Invalid input</b>: {exc}"
-            self._render()
-            return
-        except Exception as exc:  # a bug must not reach the student as a traceback
-            self.result = None
-            self.last_error = exc
-            self._clear_lines()
-            self.status.value = f"<b style='color:#b00'>Internal error</b>: {type(exc).__name__}: {exc}"
-            self._render()
-            return
-        self.result = result
-        self._draw(result)
-        self.status.value = self.status_text(result)
+            if isinstance(exc, MRACInputError):
+                self.status.value = f"<b style='color:#b00'>Invalid input</b>: {exc}"
+            else:
+                self.last_error = exc
+                self.status.value = f"<b style='color:#b00'>Internal error</b>: {type(exc).__name__}: {exc}"
+        else:
+            self._draw(self.result)
+            self.status.value = self.status_text(self.result)
         self._render()
 
     @staticmethod
@@ -290,8 +286,10 @@ class Explorer:
         """One status line for ``result`` (HTML)."""
         if result.success:
             held = "yes" if _v_dot_held(result) else "<b style='color:#b00'>no</b>"
+            warning = (" &nbsp;|&nbsp; <b style='color:#b00'>implemented sign opposite to sgn b_p</b>"
+                       if result.sign_mismatch else "")
             return (f"final tracking error ‖e(T)‖ = {result.final_error_norm:.3e} &nbsp;|&nbsp; "
-                    f"peak |u| = {np.max(np.abs(result.u)):.3g} &nbsp;|&nbsp; V̇ ≤ 0 held: {held}")
+                    f"peak |u| = {np.max(np.abs(result.u)):.3g} &nbsp;|&nbsp; V̇ ≤ 0 held: {held}{warning}")
         return (f"<b style='color:#b00'>{result.message}</b> &nbsp;|&nbsp; "
                 f"{result.t.size} samples kept, peak |u| = {np.max(np.abs(result.u)):.3g}")
 

@@ -38,12 +38,17 @@ def as_finite_vector(value, parameter: str, length: int | None = None) -> np.nda
     return vec
 
 
+def _as_float(value, parameter: str, expected: str) -> float:
+    """``float(value)``, or an error saying the parameter ``must be {expected}``."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise MRACInputError(parameter, f"must be {expected}, got {value!r}") from None
+
+
 def as_finite_scalar(value, parameter: str) -> float:
     """Return ``value`` as a finite float."""
-    try:
-        num = float(value)
-    except (TypeError, ValueError):
-        raise MRACInputError(parameter, f"must be a number, got {value!r}") from None
+    num = _as_float(value, parameter, "a number")
     if not np.isfinite(num):
         raise MRACInputError(parameter, f"must be finite, got {num}")
     return num
@@ -59,10 +64,7 @@ def as_positive_scalar(value, parameter: str) -> float:
 
 def as_bound(value, parameter: str = "bound") -> float:
     """Return a divergence bound: a positive float, ``inf`` meaning "stop only on non-finite values"."""
-    try:
-        num = float(value)
-    except (TypeError, ValueError):
-        raise MRACInputError(parameter, f"must be a positive number, got {value!r}") from None
+    num = _as_float(value, parameter, "a positive number")
     if not num > 0.0:
         raise MRACInputError(parameter, f"must be positive (or inf), got {value!r}")
     return num
@@ -70,10 +72,7 @@ def as_bound(value, parameter: str = "bound") -> float:
 
 def as_sign(value, parameter: str = "sign") -> float:
     """Return ``value`` as the float +1.0 or -1.0 (a control direction)."""
-    try:
-        num = float(value)
-    except (TypeError, ValueError):
-        raise MRACInputError(parameter, f"must be +1 or -1, got {value!r}") from None
+    num = _as_float(value, parameter, "+1 or -1")
     if num not in (1.0, -1.0):
         raise MRACInputError(parameter, f"must be +1 or -1, got {value!r}")
     return num
