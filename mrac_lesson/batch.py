@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .closed_loop import ClosedLoop, default_gamma, default_x0
+from .design import matching_parameters
 from .dynamics import STOP_OK, rk4_batch
 from .errors import MRACInputError
 from .references import make_reference, sample_reference
@@ -131,7 +132,9 @@ def simulate_batch(*, bp=2.0, sign=1.0, gamma=None, x0=None, ref_amplitude=1.0, 
     >>> bool(sweep.diverged.any())
     False
     """
-    shared = ClosedLoop.from_coefficients(plant_a, 2.0, model_a, bm, 1.0, None, Q)
+    # Plant coefficients, model, Q and so P are shared; b_p, s_hat and Gamma vary per run (the b_p and the
+    # sign given here only let the shared loop pass its own checks).
+    shared = ClosedLoop.from_coefficients(plant_a, 1.0, model_a, bm, 1.0, None, Q)
     n = shared.order
     gamma = default_gamma(n) if gamma is None else gamma
     x0 = default_x0(n) if x0 is None else x0
@@ -159,7 +162,7 @@ def simulate_batch(*, bp=2.0, sign=1.0, gamma=None, x0=None, ref_amplitude=1.0, 
     diverged = code != STOP_OK
     t_stop = np.where(diverged, t[np.minimum(n_kept, steps)], np.nan)
     e_final = z_final[:, :n] - z_final[:, n:2 * n]
-    theta_x = (shared.model.A_m[-1] - shared.plant.A_p[-1])[None, :] / bp_runs[:, None]
-    theta_star = np.column_stack([theta_x, shared.model.b_m / bp_runs])
+    theta_star = np.array([matching_parameters(shared.plant.A_p, b, shared.model.A_m, shared.model.b_m)
+                           for b in bp_runs])
     return BatchResult(bp_runs, sign_runs, amp_runs, G, X0, diverged.astype(int), t_stop, z_final,
                        np.linalg.norm(e_final, axis=1), peak_e, peak_u, theta_star)

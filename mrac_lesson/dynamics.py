@@ -17,6 +17,10 @@ Equations implemented by :func:`closed_loop_rhs`:
 batch runner and the widgets call this function; it is compiled with numba
 and also callable from plain Python.
 
+Every compiled kernel of the package lives in this file: numba's on-disk cache
+is invalidated per source file, so a kernel that calls :func:`closed_loop_rhs`
+from another file could keep running an old copy of it after an edit.
+
 The loop parameters travel together as the tuple ``params``::
 
     params = (A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b)
@@ -35,6 +39,7 @@ __all__ = [
     "rk4_integrate",
     "rk4_final",
     "rk4_batch",
+    "lyapunov_terms_along",
     "STOP_OK",
     "STOP_NONFINITE",
     "STOP_BOUND",
@@ -214,3 +219,57 @@ def rk4_batch(z0, r_grid, amplitude, h, steps, A_p, b_p, A_m, b_m, Pb0, Gamma, s
         code[j] = c
         peak_e[j] = pe
         peak_u[j] = pu
+
+
+@njit(cache=True)
+def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, z_dot, u, sigma_e, theta_tilde, V, V_dot, dissipation,
+           mixed):
+    """The Lyapunov signals of lesson sections 5-6 at every sample of a trajectory.
+
+    For each row ``z[k]`` it evaluates :func:`closed_loop_rhs` (giving ``z_dot``,
+    ``u`` and ``sigma_e``), then ``theta_tilde = theta_hat - theta*``,
+    ``V = 1/2 e^T P e + 1/2 |b_p| theta_tilde^T Gamma^-1 theta_tilde``, the
+    chain-rule ``V_dot = (P e) . e_dot + |b_p| (Gamma^-1 theta_tilde) . theta_hat_dot``,
+    ``dissipation = -1/2 e^T Q e`` and ``mixed = (b_p - |b_p| s_hat) sigma_e theta_tilde^T omega``.
+    :func:`mrac_lesson.diagnostics.compute_diagnostics` is the Python front end.
+    """
+    b_p = params[1]
+    sign_b = params[6]
+    abs_bp = abs(b_p)
+    coeff = b_p - abs_bp * sign_b
+    n = P.shape[0]
+    m = n + 1
+    e = np.empty(n)
+    for k in range(z.shape[0]):
+        u[k], sigma_e[k] = closed_loop_rhs(z[k], r[k], params, z_dot[k])
+        for i in range(n):
+            e[i] = z[k, i] - z[k, n + i]
+        for i in range(m):
+            theta_tilde[k, i] = z[k, 2 * n + i] - theta_star[i]
+        ePe = 0.0
+        eQe = 0.0
+        Pe_edot = 0.0
+        for i in range(n):
+            Pe_i = 0.0
+            Qe_i = 0.0
+            for j in range(n):
+                Pe_i += P[i, j] * e[j]
+                Qe_i += Q[i, j] * e[j]
+            ePe += e[i] * Pe_i
+            eQe += e[i] * Qe_i
+            Pe_edot += Pe_i * (z_dot[k, i] - z_dot[k, n + i])
+        tGt = 0.0
+        tG_thdot = 0.0
+        t_omega = theta_tilde[k, n] * r[k]
+        for i in range(m):
+            Gt_i = 0.0
+            for j in range(m):
+                Gt_i += Gamma_inv[i, j] * theta_tilde[k, j]
+            tGt += theta_tilde[k, i] * Gt_i
+            tG_thdot += Gt_i * z_dot[k, 2 * n + i]
+        for i in range(n):
+            t_omega += theta_tilde[k, i] * z[k, i]
+        V[k] = 0.5 * ePe + 0.5 * abs_bp * tGt
+        V_dot[k] = Pe_edot + abs_bp * tG_thdot
+        dissipation[k] = -0.5 * eQe
+        mixed[k] = coeff * sigma_e[k] * t_omega

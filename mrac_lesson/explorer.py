@@ -126,7 +126,7 @@ class Explorer:
         The whole app; displaying the explorer displays it.
     """
 
-    def __init__(self, plant_a=(1.0, 1.2), model_a=(4.0, 4.0), bm=4.0, dt=0.002, width=10.0, height=6.4, dpi=72):
+    def __init__(self, plant_a=(1.0, 1.2), model_a=(4.0, 4.0), bm=4.0, dt=0.002, width=10.5, height=6.8, dpi=80):
         self.fixed = dict(plant_a=tuple(plant_a), model_a=tuple(model_a), bm=float(bm), dt=float(dt))
         self.n = len(self.fixed["plant_a"])
         self.result = None
@@ -164,7 +164,7 @@ class Explorer:
                                           style={"description_width": "7em"})
         c["ref_amplitude"] = widgets.FloatSlider(value=1.0, min=0.1, max=3.0, step=0.1, description="amplitude",
                                                  **slider)
-        c["ref_frequency"] = _log_slider(0.2, 0.01, 5.0, description="frequency (Hz)", **slider)
+        c["ref_frequency"] = _log_slider(0.2, 0.01, 5.0, description="freq. (Hz)", **slider)
         c["t_final"] = widgets.FloatSlider(value=20.0, min=2.0, max=60.0, step=1.0, description="t_final (s)",
                                            **slider)
         c["reset"] = widgets.Button(description="reset to the lesson's example", icon="undo",
@@ -177,7 +177,7 @@ class Explorer:
     def _build_figure(self, width, height, dpi):
         # Fixed margins instead of a layout engine: a layout pass costs more than the whole simulation.
         fig = Figure(figsize=(width, height), dpi=dpi)
-        fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.95, wspace=0.38, hspace=0.38)
+        fig.subplots_adjust(left=0.08, right=0.985, bottom=0.08, top=0.95, wspace=0.46, hspace=0.36)
         FigureCanvasAgg(fig)
         ax_track, ax_theta, ax_V, ax_u = fig.subplots(2, 2).ravel()
         lines = {}
@@ -195,18 +195,18 @@ class Explorer:
         ax_mixed = ax_V.twinx()
         lines["mixed"] = ax_mixed.plot([], [], lw=1.0, color="C3",
                                        label=r"$(b_p-|b_p|\hat s_b)\,\sigma_e\tilde\theta^T\omega$")
-        ax_mixed.set_ylabel("mixed term (energy units / s)", color="C3")
+        ax_mixed.set_ylabel("mixed term (energy / s)", color="C3")
         lines["u"] = ax_u.plot([], [], lw=1.2, color="C2", label="$u(t)$")
         ax_u.set(xlabel=TIME_LABEL, ylabel="$u$ (input units)", title="Control")
         self._axes = (ax_track, ax_theta, ax_V, ax_mixed, ax_u)
         self._stop_marks = [ax.axvline(0.0, color="r", lw=1.0, alpha=0.7, visible=False)
                             for ax in (ax_track, ax_theta, ax_V, ax_u)]
-        for ax in (ax_track, ax_theta):
+        for ax, where in ((ax_track, "lower right"), (ax_theta, "center right")):
             ax.grid(True, alpha=0.4)
-            ax.legend(loc="upper right", fontsize="small", ncols=2)
+            ax.legend(loc=where, fontsize="small", ncols=2)
         ax_u.grid(True, alpha=0.4)
         ax_V.grid(True, alpha=0.4)
-        ax_V.legend(handles=lines["V"] + lines["V0"] + lines["mixed"], loc="upper right", fontsize="small")
+        ax_V.legend(handles=lines["V"] + lines["V0"] + lines["mixed"], loc="center right", fontsize="small")
         ax_V.set_zorder(ax_mixed.get_zorder() + 1)  # V and its legend above the mixed term
         ax_V.patch.set_visible(False)
         self.figure = fig

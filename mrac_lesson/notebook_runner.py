@@ -34,7 +34,8 @@ def inputs_digest(nb) -> str:
     for cell in nb.cells:
         h.update(cell.cell_type.encode() + b"\0" + cell.source.encode() + b"\0")
     for path in sorted(PACKAGE_DIR.glob("*.py")):
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+        source = path.read_bytes().replace(b"\r\n", b"\n")  # the same digest on a Windows checkout
+        h.update(path.name.encode() + b"\0" + source + b"\0")
     return h.hexdigest()
 
 

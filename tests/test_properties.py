@@ -13,11 +13,15 @@ DT = 0.001
 
 @st.composite
 def systems(draw):
-    """A random loop: Hurwitz A_m from random real poles, any plant, b_p of either sign, Gamma, x0."""
+    """A random loop: Hurwitz A_m from random poles (real, or complex pairs), any plant, b_p of either sign."""
     n = draw(st.integers(1, 4))
-    poles = draw(st.lists(st.floats(0.5, 4.0), min_size=n, max_size=n))
-    model_poly = np.poly(-np.array(poles))  # s^n + c_1 s^(n-1) + ... + c_n
+    pairs = draw(st.integers(0, n // 2))
+    poles = [complex(-draw(st.floats(0.5, 4.0)), draw(st.floats(0.1, 3.0))) for _ in range(pairs)]
+    poles = poles + [p.conjugate() for p in poles]
+    poles += [-draw(st.floats(0.5, 4.0)) for _ in range(n - 2 * pairs)]
+    model_poly = np.real(np.poly(poles))  # s^n + c_1 s^(n-1) + ... + c_n
     model_a = model_poly[1:][::-1]
+    assert mrac_lesson.is_hurwitz(mrac_lesson.companion_matrix(model_a))
     plant_a = draw(st.lists(st.floats(-3.0, 3.0), min_size=n, max_size=n))
     magnitude = draw(st.floats(0.2, 5.0))
     bp = magnitude * draw(st.sampled_from([1.0, -1.0]))
