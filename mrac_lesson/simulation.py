@@ -204,7 +204,8 @@ def _stop_message(loop, t_stop, reason, bound, solver_message=""):
         "solver": f"the adaptive integrator failed ({solver_message})",
     }[reason]
     cause = "; implemented sign opposite to sgn b_p" if loop.sign_mismatch else ""
-    return f"Simulation diverged at t = {t_stop:.3f} s: {what}{cause}."
+    verb = "stopped" if reason == "solver" else "diverged"
+    return f"Simulation {verb} at t = {t_stop:.3f} s: {what}{cause}."
 
 
 def _run_rk4(loop, z0, reference, t, h, bound):
@@ -217,6 +218,7 @@ def _run_rk4(loop, z0, reference, t, h, bound):
 
 
 def _run_rk45(loop, z0, reference, t, bound):
+    sample_reference(reference, t)  # reject a command that is not finite on the grid, as RK4 does
     params = loop.params
 
     def fun(time, z):
@@ -232,16 +234,17 @@ def _run_rk45(loop, z0, reference, t, bound):
     with np.errstate(all="ignore"):
         sol = solve_ivp(fun, (0.0, t[-1]), z0, method="RK45", t_eval=t, rtol=RK45_RTOL, atol=RK45_ATOL,
                         events=leaves_bound)
-    z = sol.y.T
-    finite = np.all(np.isfinite(z), axis=1)
-    kept = int(np.argmin(finite)) if not finite.all() else z.shape[0]
-    z, times = np.ascontiguousarray(z[:kept]), sol.t[:kept]
+    finite = np.all(np.isfinite(sol.y.T), axis=1)
+    kept = int(np.argmin(finite)) if not finite.all() else finite.size
+    times, z = sol.t[:kept], np.ascontiguousarray(sol.y.T[:kept])
+    r = sample_reference(reference, times)
     if sol.status == 1:
-        return times, z, sample_reference(reference, times), "bound", float(sol.t_events[0][0]), ""
-    if sol.status == -1 or kept < t.size:
-        t_stop = float(t[kept]) if kept < t.size else float(times[-1])
-        return times, z, sample_reference(reference, times), "solver", t_stop, sol.message
-    return times, z, sample_reference(reference, times), None, None, ""
+        return times, z, r, "bound", float(sol.t_events[0][0]), ""
+    if kept < finite.size:
+        return times, z, r, "nonfinite", float(sol.t[kept]), ""
+    if sol.status == -1:
+        return times, z, r, "solver", float(t[min(kept, t.size - 1)]), sol.message
+    return times, z, r, None, None, ""
 
 
 def simulate_loop(loop: ClosedLoop, reference="step", x0=None, xm0=None, theta0=None, t_final=20.0, dt=0.002,

@@ -77,9 +77,10 @@ def test_q_and_gamma_matrices_are_checked():
     np.testing.assert_allclose(res.V_dot, res.dissipation, atol=1e-10)
 
 
-def test_non_finite_reference_is_rejected():
-    with pytest.raises(MRACInputError, match="'reference'.*not finite"):
-        mrac_lesson.simulate(reference=lambda t: np.where(t > 1.0, np.nan, 1.0))
+@pytest.mark.parametrize("solver", ["rk4", "rk45"])
+def test_non_finite_reference_is_rejected(solver):
+    with pytest.raises(MRACInputError, match="'reference'.*not finite at t = 1.00"):
+        mrac_lesson.simulate(reference=lambda t: np.where(t > 1.001, np.nan, 1.0), solver=solver)
 
 
 def test_module_entry_point_has_no_traceback(tmp_path):
