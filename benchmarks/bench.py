@@ -82,7 +82,8 @@ def main():
         t0 = time.perf_counter()
         explorer.controls[name].value = value
         updates.append(time.perf_counter() - t0)
-    rows.append((f"explorer update, median of a {len(drag)}-step slider drag", f"{statistics.median(updates) * 1e3:9.1f} ms", ""))
+    rows.append((f"explorer update, median of a {len(drag)}-step slider drag",
+                 f"{statistics.median(updates) * 1e3:9.1f} ms", ""))
     rows.append(("explorer update, slowest (full redraw of axes and ticks)", f"{max(updates) * 1e3:9.1f} ms", ""))
 
     with tempfile.TemporaryDirectory() as cache:

@@ -60,6 +60,7 @@ def compute_diagnostics(z, r, loop) -> Diagnostics:
     N, n = z.shape[0], loop.order
     out = dict(z_dot=np.empty_like(z), u=np.empty(N), sigma_e=np.empty(N), theta_tilde=np.empty((N, n + 1)),
                V=np.empty(N), V_dot=np.empty(N), dissipation=np.empty(N), mixed_term=np.empty(N))
-    lyapunov_terms_along(z, r, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star, out["z_dot"], out["u"],
-           out["sigma_e"], out["theta_tilde"], out["V"], out["V_dot"], out["dissipation"], out["mixed_term"])
+    lyapunov_terms_along(z, r, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star,
+                         out["z_dot"], out["u"], out["sigma_e"], out["theta_tilde"], out["V"], out["V_dot"],
+                         out["dissipation"], out["mixed_term"])
     return Diagnostics(**out)

@@ -222,8 +222,8 @@ def rk4_batch(z0, r_grid, amplitude, h, steps, A_p, b_p, A_m, b_m, Pb0, Gamma, s
 
 
 @njit(cache=True)
-def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, z_dot, u, sigma_e, theta_tilde, V, V_dot, dissipation,
-           mixed):
+def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, z_dot, u, sigma_e, theta_tilde, V, V_dot,
+                         dissipation, mixed):
     """The Lyapunov signals of lesson sections 5-6 at every sample of a trajectory.
 
     For each row ``z[k]`` it evaluates :func:`closed_loop_rhs` (giving ``z_dot``,

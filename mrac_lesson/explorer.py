@@ -29,7 +29,7 @@ from .references import REFERENCE_KINDS
 from .simulation import simulate
 from .systems import SignDefiniteSet
 
-__all__ = ["Explorer", "explore", "BP_VALUES", "B_MINUS", "B_PLUS"]
+__all__ = ["Explorer", "BP_VALUES", "B_MINUS", "B_PLUS"]
 
 #: The slider's admissible sets: b_p in B- = [-5, -0.1] or B+ = [0.1, 5].
 B_MINUS, B_PLUS = SignDefiniteSet(-5.0, -0.1), SignDefiniteSet(0.1, 5.0)
@@ -379,8 +379,3 @@ class Explorer:
 
     def _repr_mimebundle_(self, **kwargs):
         return self.widget._repr_mimebundle_(**kwargs)
-
-
-def explore(**kwargs) -> Explorer:
-    """Build an :class:`Explorer` (display it as the last expression of a cell)."""
-    return Explorer(**kwargs)

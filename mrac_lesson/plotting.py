@@ -75,7 +75,8 @@ def plot_lyapunov_rate(ax, result):
     """Chain-rule ``V_dot`` with its two parts: ``-1/2 e^T Q e`` and the mixed term."""
     lines = ax.plot(result.t, result.V_dot, label=r"$\dot V$ (chain rule)")
     lines += ax.plot(result.t, result.dissipation, "--", label=r"$-\frac{1}{2}e^TQe$")
-    lines += ax.plot(result.t, result.mixed_term, ":", label=r"mixed term $(b_p-|b_p|\hat s_b)\sigma_e\tilde\theta^T\omega$")
+    lines += ax.plot(result.t, result.mixed_term, ":",
+                     label=r"mixed term $(b_p-|b_p|\hat s_b)\sigma_e\tilde\theta^T\omega$")
     _finish(ax, r"$\dot V$ (energy units / s)", "Rate of change of V")
     return lines
 

@@ -97,7 +97,8 @@ def make_reference(reference="step", amplitude: float = 1.0, frequency: float = 
     if callable(reference):
         probe = np.asarray(reference(np.array([0.0, 0.5])), dtype=float)
         if probe.shape != (2,):
-            raise MRACInputError("reference", "a callable reference must map an array of times to an array of the same shape")
+            raise MRACInputError("reference",
+                                 "a callable reference must map an array of times to an array of the same shape")
         return reference
     amplitude = as_finite_scalar(amplitude, "ref_amplitude")
     if reference == "step":
