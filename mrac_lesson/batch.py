@@ -1,126 +1,188 @@
 """Sweeps: many runs of the lesson's RK4 loop in one call, in parallel.
 
-Each run may have its own adaptation gain ``Gamma``, plant gain ``b_p``,
-implemented sign ``s_hat``, initial state ``x(0)`` and reference amplitude;
-the plant coefficients, the reference model (hence ``P``) and the shape of the
-command are shared. Only summaries are kept per run (final state, peaks,
-status), so a sweep of thousands of runs stays small in memory; rerun one
-case with :func:`mrac_lesson.simulate` to see its whole trajectory.
+``simulate_batch(spec, b_p=[...], Gamma=[...])`` runs one loop per row: each
+keyword is a *column* of per-run values of a :class:`~mrac_lesson.spec.LoopSpec`
+setting, and every run uses ``spec`` (default the lesson's example) for the
+rest. The per-run settings are those the compiled kernel can vary without a
+new ``P``: the plant (``a_p``, ``b_p``), the implemented sign ``sign_b``, the
+adaptation gain ``Gamma`` (a diagonal or a full matrix per run), the initial
+state (``x0``, ``xm0``, ``theta0``) and ``ref_amplitude``. The reference
+model and ``Q`` (hence ``P``), the horizon, the step, the shape of the command
+and the bound are shared. Each value is checked by the same rule as in
+:func:`~mrac_lesson.simulate`, with the same message.
+
+Only summaries are kept per run (final state, peaks, status), so a sweep of
+thousands of runs stays small in memory; rerun one case with
+:func:`~mrac_lesson.simulate` (``sweep.spec_of(j)``) to see its trajectory.
 """
 
 from __future__ import annotations
 
+import inspect
+import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from .closed_loop import ClosedLoop, default_gamma, default_x0
+from .closed_loop import ClosedLoop
 from .design import matching_parameters
-from .dynamics import STOP_OK, rk4_batch
+from .dynamics import BATCH_STATS, STOP_OK, BatchParams, announce_compile, rk4_batch
 from .errors import MRACInputError
-from .references import make_reference, sample_reference
-from .simulation import DEFAULT_BOUND, time_grid
-from .validation import as_bound, as_finite_scalar, as_finite_vector, as_sign, as_spd_matrix
+from .references import sample_reference
+from .simulation import H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, status_of, stop_reason
+from .spec import FIELDS, LoopSpec, check_keywords, spec_from
+from .systems import companion_matrix
+from .validation import as_finite_scalar, as_finite_vector, as_gain, as_sign, as_spd_matrix, short_repr
+from .values import ArrayValue, read_only
 
-__all__ = ["BatchResult", "simulate_batch"]
+__all__ = ["BatchResult", "simulate_batch", "SWEEPABLE"]
+
+#: Settings that may differ from run to run, with the rule that checks one run's value.
+SWEEPABLE = ("a_p", "b_p", "sign_b", "Gamma", "x0", "xm0", "theta0", "ref_amplitude")
+#: Runs per chunk between progress reports.
+CHUNK = 2000
 
 
-@dataclass(frozen=True)
-class BatchResult:
-    """Summaries of a sweep, one entry (or row) per run.
+@dataclass(frozen=True, eq=False)
+class BatchResult(ArrayValue):
+    """Summaries of a sweep, one entry (or row) per run; field names follow :class:`~mrac_lesson.SimulationResult`.
 
     Attributes
     ----------
-    bp, sign, ref_amplitude : (N,) ndarray
-        The swept scalars of each run.
-    gamma : (N, n + 1, n + 1) ndarray
-    x0 : (N, n) ndarray
+    spec : LoopSpec
+        The shared settings.
+    columns : dict
+        The swept settings as given, one entry per run (read-only arrays).
+    b_p, sign_b, ref_amplitude : (N,) ndarray
+        Plant gain, implemented sign and command amplitude of every run.
+    Gamma : (N, n + 1, n + 1) ndarray
+    z0 : (N, 3n + 1) ndarray
+        Initial augmented state of every run.
     status : (N,) ndarray of int
-        0 finished, 1 diverged.
+        0 finished, 1 diverged, 2 step too large (see :class:`~mrac_lesson.SimulationResult`).
     t_stop : (N,) ndarray
-        Time at which a diverged run stopped (``nan`` for finished runs).
+        Time of the first sample not kept (``nan`` for finished runs).
     z_final : (N, 3n + 1) ndarray
-        Last valid augmented state ``[x, x_m, theta_hat]``.
-    e_final_norm, peak_e, peak_u : (N,) ndarray
-        ``||e||`` at the last valid sample, ``max |e_i|`` and ``max |u|`` over the run.
+        Last kept augmented state ``[x, x_m, theta_hat]``.
+    final_error_norm, peak_e, peak_u, h_rho : (N,) ndarray
+        ``||e||`` at the last kept sample, ``max |e_i|``, ``max |u|`` and the largest ``h rho`` of each run.
     theta_star : (N, n + 1) ndarray
         Matching parameters of each run.
     """
 
-    bp: np.ndarray
-    sign: np.ndarray
+    spec: LoopSpec
+    columns: dict
+    b_p: np.ndarray
+    sign_b: np.ndarray
     ref_amplitude: np.ndarray
-    gamma: np.ndarray
-    x0: np.ndarray
+    Gamma: np.ndarray
+    A_p: np.ndarray
+    z0: np.ndarray
     status: np.ndarray
     t_stop: np.ndarray
     z_final: np.ndarray
-    e_final_norm: np.ndarray
+    final_error_norm: np.ndarray
     peak_e: np.ndarray
     peak_u: np.ndarray
+    h_rho: np.ndarray
     theta_star: np.ndarray
+
+    def __hash__(self):
+        return hash((self.spec, tuple(sorted(self.columns)), self.z_final.tobytes()))
 
     @property
     def runs(self) -> int:
-        return self.bp.size
+        return self.b_p.size
 
     @property
     def n(self) -> int:
-        return self.x0.shape[1]
+        return self.spec.order
 
     @property
-    def theta_final(self) -> np.ndarray:
+    def final_theta(self) -> np.ndarray:
         return self.z_final[:, 2 * self.n:]
 
     @property
+    def success(self) -> np.ndarray:
+        return self.status == STATUS_SUCCESS
+
+    @property
     def diverged(self) -> np.ndarray:
-        return self.status != 0
+        return self.status == STATUS_DIVERGED
 
     @property
     def sign_mismatch(self) -> np.ndarray:
-        return self.sign != np.sign(self.bp)
+        return self.sign_b != np.sign(self.b_p)
+
+    def spec_of(self, j: int) -> LoopSpec:
+        """The full settings of run ``j``, to rerun it with :func:`~mrac_lesson.simulate`."""
+        return self.spec.replace(**{name: _plain(values[j]) for name, values in self.columns.items()})
 
 
-def _sweep_length(**values) -> int:
-    """Number of runs implied by the swept values: ``(name, value, item_ndim)`` triples."""
-    sizes = {name: np.shape(v)[0] for name, (v, item_ndim) in values.items() if np.ndim(v) > item_ndim}
-    if len(set(sizes.values())) > 1:
-        raise MRACInputError(sorted(sizes)[-1], f"sweep lengths disagree: {sizes}")
-    return next(iter(sizes.values()), 1)
+def _plain(value):
+    value = np.asarray(value)
+    return float(value) if value.ndim == 0 else value.tolist()
 
 
-def _per_run(value, runs: int, item_ndim: int, check) -> np.ndarray:
-    """Broadcast ``value`` to ``runs`` items of ``item_ndim`` dimensions, each passed through ``check``."""
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == item_ndim:
-        arr = np.broadcast_to(arr, (runs,) + arr.shape)
-    return np.ascontiguousarray([check(item) for item in arr], dtype=float)
+def _column(name, values, runs, check):
+    """The per-run values of one swept setting, each passed through ``check``."""
+    if isinstance(values, (str, bytes)) or np.ndim(values) == 0 and not isinstance(values, (list, tuple)):
+        raise MRACInputError(name, f"a sweep takes one value per run (a list or an array), got "
+                                   f"{short_repr(values)}; set a value shared by every run in spec= instead")
+    items = list(values) if not isinstance(values, np.ndarray) else list(values)
+    if len(items) != runs:
+        raise MRACInputError(name, f"has {len(items)} values but the sweep has {runs} runs")
+    return [check(item) for item in items]
 
 
-def _checked_bp(value) -> float:
-    b_p = float(value)
-    if not np.isfinite(b_p) or b_p == 0.0:
-        raise MRACInputError("bp", f"every b_p must be finite and nonzero, got {b_p:g}")
-    return b_p
+def _rules(n):
+    """The check of one run's value of each sweepable setting (the same rules as :class:`LoopSpec`)."""
+    return {
+        "a_p": lambda v: as_finite_vector(v, "a_p", n),
+        "b_p": lambda v: as_gain(v, "b_p"),
+        "sign_b": lambda v: as_sign(v, "sign_b"),
+        "Gamma": lambda v: as_spd_matrix(v, "Gamma", n + 1),
+        "x0": lambda v: as_finite_vector(v, "x0", n),
+        "xm0": lambda v: as_finite_vector(v, "xm0", n),
+        "theta0": lambda v: as_finite_vector(v, "theta0", n + 1),
+        "ref_amplitude": lambda v: as_finite_scalar(v, "ref_amplitude"),
+    }
 
 
-def simulate_batch(*, bp=2.0, sign=1.0, gamma=None, x0=None, ref_amplitude=1.0, plant_a=(1.0, 1.2),
-                   model_a=(4.0, 4.0), bm=4.0, Q=None, t_final=20.0, dt=0.002, reference="step",
-                   ref_frequency=0.2, bound=DEFAULT_BOUND) -> BatchResult:
-    """Run the RK4 loop for many parameter sets (lesson section 8, one run per set).
+def _progress_printer(total, stream):
+    """A text progress bar that appears once the sweep has taken a second, and ends with the run rate."""
+    start = time.perf_counter()
+    shown = []
+
+    def report(done):
+        elapsed = time.perf_counter() - start
+        if elapsed < 1.0 and not shown:
+            return
+        shown.append(done)
+        width = 30
+        filled = int(width * done / total)
+        rate = done / elapsed if elapsed > 0 else float("inf")
+        stream.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, {rate:,.0f} runs/s")
+        if done == total:
+            stream.write("\n")
+        stream.flush()
+    return report
+
+
+def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) -> BatchResult:
+    """Run the RK4 loop once per row of ``columns``, in parallel (the lesson's integrator, one run per setting).
 
     Parameters
     ----------
-    bp, sign, ref_amplitude : float or (N,) array_like
-        Plant gain, implemented sign and reference amplitude of each run.
-    gamma : (n + 1,) or (N, n + 1) array_like, optional
-        Diagonals of the adaptation gains (one row per run); default
-        ``diag(8, ..., 8, 5)``. Sweeps take diagonal gains only.
-    x0 : (n,) or (N, n) array_like, optional
-        Plant initial states; default the lesson's ``(0.7, -0.4)``.
-    plant_a, model_a, bm, Q, t_final, dt, reference, ref_frequency, bound
-        Shared by every run, as in :func:`mrac_lesson.simulate`; ``reference``
-        is evaluated at unit amplitude and scaled per run.
+    spec : LoopSpec, optional
+        Shared settings (default :data:`~mrac_lesson.spec.LESSON_EXAMPLE`); its solver must be ``'rk4'``.
+    progress : None, bool or callable
+        ``None`` (default): a progress bar on stderr when the sweep takes longer than a second.
+        ``False``: none. A callable is called as ``progress(done, total)`` after each chunk of runs.
+    **columns
+        One sequence per swept setting, all of the same length N: any of ``a_p, b_p, sign_b, Gamma, x0,
+        xm0, theta0, ref_amplitude``. ``Gamma`` items may be diagonals or full matrices.
 
     Returns
     -------
@@ -128,41 +190,106 @@ def simulate_batch(*, bp=2.0, sign=1.0, gamma=None, x0=None, ref_amplitude=1.0, 
 
     Examples
     --------
-    >>> sweep = simulate_batch(bp=np.linspace(0.5, 4.0, 8))
+    >>> sweep = simulate_batch(b_p=np.linspace(0.5, 4.0, 8))
     >>> bool(sweep.diverged.any())
     False
     """
-    # Plant coefficients, model, Q and so P are shared; b_p, s_hat and Gamma vary per run (the b_p and the
-    # sign given here only let the shared loop pass its own checks).
-    shared = ClosedLoop.from_coefficients(plant_a, 1.0, model_a, bm, 1.0, None, Q)
-    n = shared.order
-    gamma = default_gamma(n) if gamma is None else gamma
-    x0 = default_x0(n) if x0 is None else x0
-    runs = _sweep_length(bp=(bp, 0), sign=(sign, 0), ref_amplitude=(ref_amplitude, 0), gamma=(gamma, 1), x0=(x0, 1))
-    bp_runs = _per_run(bp, runs, 0, _checked_bp)
-    sign_runs = _per_run(sign, runs, 0, as_sign)
-    amp_runs = _per_run(ref_amplitude, runs, 0, lambda v: as_finite_scalar(v, "ref_amplitude"))
-    G = _per_run(gamma, runs, 1, lambda g: as_spd_matrix(as_finite_vector(g, "gamma", n + 1), "gamma", n + 1))
-    X0 = _per_run(x0, runs, 1, lambda v: as_finite_vector(v, "x0", n))
-    bound = as_bound(bound)
+    check_keywords(columns, FIELDS, "simulate_batch")
+    spec = spec_from(spec)
+    for name in columns:
+        if name not in SWEEPABLE:
+            raise MRACInputError(name, f"is shared by every run of a sweep (it sets P, the time grid or the "
+                                       f"command): set it in spec= (LESSON_EXAMPLE.replace({name}=...)); the "
+                                       f"settings a sweep can vary are {', '.join(SWEEPABLE)}")
+    if spec.solver != "rk4":
+        raise MRACInputError("solver", "sweeps use the fixed-step RK4; simulate one case with solver='rk45'")
+    if not columns:
+        raise MRACInputError("columns", "a sweep needs at least one swept setting, e.g. b_p=[0.5, 1, 2]")
+    lengths = {}
+    for name, values in columns.items():
+        try:
+            lengths[name] = len(values)
+        except TypeError:
+            raise MRACInputError(name, f"a sweep takes one value per run (a list or an array), got "
+                                       f"{short_repr(values)}; set a value shared by every run in spec= "
+                                       "instead") from None
+    runs = next(iter(lengths.values()))
+    if runs == 0:
+        raise MRACInputError(next(iter(lengths)), "is empty: a sweep needs at least one run")
+    for name, size in lengths.items():
+        if size != runs:
+            raise MRACInputError(name, f"has {size} values but {next(iter(lengths))} has {runs}: every swept "
+                                       "setting needs one value per run")
 
-    t, h = time_grid(t_final, dt)
-    steps = t.size - 1
-    r_unit = sample_reference(make_reference(reference, 1.0, ref_frequency), np.linspace(0.0, t[-1], 2 * steps + 1))
-    z0 = np.ascontiguousarray(np.column_stack([X0, np.zeros((runs, n)), np.zeros((runs, n + 1))]))
-    A_p = np.ascontiguousarray(np.broadcast_to(shared.plant.A_p, (runs, n, n)))
-    z_final = np.empty_like(z0)
-    n_kept = np.empty(runs, dtype=np.int64)
-    code = np.empty(runs, dtype=np.int64)
-    peak_e = np.empty(runs)
-    peak_u = np.empty(runs)
-    rk4_batch(z0, r_unit, amp_runs, h, steps, A_p, bp_runs, shared.model.A_m, float(shared.model.b_m),
-              shared.Pb0, G, sign_runs, bound, z_final, n_kept, code, peak_e, peak_u)
+    loop = ClosedLoop(spec)  # the shared part: model, Q, P
+    n = spec.order
+    rules = _rules(n)
+    checked = {name: np.ascontiguousarray(_column(name, values, runs, rules[name]), dtype=float)
+               for name, values in columns.items()}
+    for name, shape in (("Gamma", (n + 1, n + 1)),):
+        if name in checked:
+            checked[name] = checked[name].reshape((runs,) + shape)
+    bound = spec.bound
+    z0_one = spec.initial_state()
+    z0 = np.ascontiguousarray(np.broadcast_to(z0_one, (runs, z0_one.size)))
+    for name, cols in (("x0", slice(0, n)), ("xm0", slice(n, 2 * n)), ("theta0", slice(2 * n, 3 * n + 1))):
+        if name in checked:
+            if np.max(np.abs(checked[name])) > bound:
+                raise MRACInputError(name, f"starts outside the bound |z| <= {bound:g} at which a run stops")
+            z0[:, cols] = checked[name]
+    A_p = (np.stack([companion_matrix(a, "a_p") for a in checked["a_p"]]) if "a_p" in checked
+           else np.broadcast_to(loop.plant.A_p, (runs, n, n)))
+    b_p = checked.get("b_p", np.full(runs, spec.b_p))
+    sign_b = checked.get("sign_b", np.full(runs, spec.sign_b))
+    Gamma = checked.get("Gamma", np.broadcast_to(loop.Gamma, (runs, n + 1, n + 1)))
+    amplitude = checked.get("ref_amplitude", np.ones(runs))
+    theta_star = matching_parameters(A_p, b_p, loop.model.A_m, spec.b_m)
 
-    diverged = code != STOP_OK
-    t_stop = np.where(diverged, t[np.minimum(n_kept, steps)], np.nan)
+    steps = spec.steps
+    t = spec.time_grid()
+    # the command at unit amplitude, scaled per run (a run's ref_amplitude multiplies the spec's command)
+    r_unit = sample_reference(spec.command(), np.linspace(0.0, t[-1], 2 * steps + 1))
+    batch = BatchParams(np.ascontiguousarray(A_p), np.ascontiguousarray(b_p), np.ascontiguousarray(loop.model.A_m),
+                        float(spec.b_m), np.ascontiguousarray(loop.Pb0), np.ascontiguousarray(Gamma),
+                        np.ascontiguousarray(sign_b), np.ascontiguousarray(amplitude))
+    z_final, z_rejected = np.empty_like(z0), np.empty_like(z0)
+    stats = np.empty((runs, len(BATCH_STATS)))
+    report = progress if callable(progress) else (
+        _progress_printer(runs, sys.stderr) if progress is None or progress is True else None)
+    done = announce_compile(rk4_batch, "the sweep kernel")
+    for lo in range(0, runs, CHUNK):
+        hi = min(runs, lo + CHUNK)
+        part = BatchParams(*(field[lo:hi] if index in (0, 1, 5, 6, 7) else field
+                             for index, field in enumerate(batch)))
+        rk4_batch(z0[lo:hi], r_unit, spec.h, steps, part, bound, z_final[lo:hi], z_rejected[lo:hi], stats[lo:hi])
+        if lo == 0:
+            done()
+        if report is not None:
+            if callable(progress):
+                progress(hi, runs)
+            else:
+                report(hi)
+
+    outputs = dict(zip(BATCH_STATS, stats.T))
+    n_kept, code, h_rho = outputs["n_kept"].astype(np.int64), outputs["code"].astype(np.int64), outputs["h_rho"]
+    stopped = code != STOP_OK
+    # the same verdicts as simulate(): a finished run with a large h rho is not trusted, and a stop is judged by
+    # stop_reason() on the sample the kernel rejected
+    status = np.where(h_rho > H_RHO_LIMIT, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS)
+    frozen = {name: read_only(np.asarray(values)) for name, values in columns.items()}
+    for j in np.flatnonzero(stopped):
+        run = ClosedLoop(spec.replace(**{name: _plain(values[j]) for name, values in frozen.items()}))
+        reason = stop_reason(run, code[j], z0[j], z_rejected[j], r_unit[0] * amplitude[j],
+                             r_unit[min(2 * n_kept[j], 2 * steps)] * amplitude[j])
+        status[j] = status_of(reason)
+    t_stop = np.where(stopped, t[np.minimum(n_kept, steps)], np.nan)
     e_final = z_final[:, :n] - z_final[:, n:2 * n]
-    theta_star = np.array([matching_parameters(shared.plant.A_p, b, shared.model.A_m, shared.model.b_m)
-                           for b in bp_runs])
-    return BatchResult(bp_runs, sign_runs, amp_runs, G, X0, diverged.astype(int), t_stop, z_final,
-                       np.linalg.norm(e_final, axis=1), peak_e, peak_u, theta_star)
+    return BatchResult(spec, frozen, *(read_only(a) for a in (
+        b_p, sign_b, amplitude, Gamma, A_p, z0, status, t_stop, z_final, np.linalg.norm(e_final, axis=1),
+        outputs["peak_e"], outputs["peak_u"], h_rho, theta_star)))
+
+
+simulate_batch.__signature__ = inspect.Signature(
+    [inspect.Parameter("spec", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
+     inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)]
+    + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=None) for name in SWEEPABLE])

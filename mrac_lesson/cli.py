@@ -1,60 +1,118 @@
-"""Command line: ``python -m mrac_lesson`` runs the lesson's example (sections 7-9).
+"""Command line: ``python -m mrac_lesson`` runs the lesson's example (``05_second_order_example``).
 
 With no arguments it prints the final tracking-error norm and parameter
-estimate, writes the CSV in the common schema and the two figures. Exit
-status: 0 success, 1 the run diverged (the CSV of the samples up to the
-divergence is still written), 2 bad input or an unwritable output.
+estimate, writes the CSV in the common schema and the two figures. Every
+option is a setting of :class:`~mrac_lesson.spec.LoopSpec` under the same name
+(``--b-p`` is ``b_p``, ``--Gamma`` is ``Gamma``), with the example's value as
+its default. Exit status: 0 success; 1 the run diverged (the CSV of the
+samples up to the divergence is still written); 2 bad input or an unwritable
+output; 3 a result the integrator cannot vouch for (step too large, adaptive
+solver failed or out of steps); 130 interrupted. Files are replaced only once
+they are complete.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .errors import MRACInputError
+from .export import atomic_output
 from .references import REFERENCE_KINDS
-from .simulation import SOLVERS, simulate
+from .simulation import STATUS_DIVERGED, STATUS_SUCCESS, simulate
+from .spec import FIELDS, LESSON_EXAMPLE, SOLVERS
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_DIVERGED", "EXIT_BAD_INPUT", "EXIT_UNTRUSTED"]
 
-EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_UNTRUSTED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 PROG = "mrac_lesson"
+
+#: What each setting means, for --help (the defaults come from LESSON_EXAMPLE).
+HELP = {
+    "a_p": "plant coefficients a1 ... an; last row of A_p = [-a1 ... -an]",
+    "b_p": "plant gain b_p, nonzero",
+    "a_m": "reference-model coefficients (A_m must be Hurwitz)",
+    "b_m": "reference-model gain b_m",
+    "sign_b": "sign s_b implemented by the law, +1 or -1",
+    "Gamma": "adaptation gain: n+1 diagonal entries, or (n+1)^2 entries of a matrix, row by row",
+    "Q": "Lyapunov weight: n diagonal entries, or n^2 entries row by row",
+    "x0": "plant initial state",
+    "xm0": "model initial state",
+    "theta0": "initial estimate theta_hat(0), n+1 values",
+    "t_final": "horizon in s",
+    "dt": "RK4 step in s (RK45 reports on the same grid)",
+    "solver": "rk4 (fixed step) or rk45 (adaptive)",
+    "reference": "command r(t)",
+    "ref_amplitude": "amplitude of r",
+    "ref_frequency": "frequency of r in Hz (periodic commands)",
+    "bound": "stop when a state exceeds this magnitude",
+}
+VECTORS = ("a_p", "a_m", "Gamma", "Q", "x0", "xm0", "theta0")
+#: A negative number in any float spelling (-4e-1, -2E0, -.5, -inf), so that it is read as a value, not an option.
+NEGATIVE_NUMBER = re.compile(r"^-((\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line, with no usage dump."""
+    """An argument parser whose errors are one line, with no usage dump, and that reads -4e-1 as a number."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message):
         self.exit(EXIT_BAD_INPUT, f"{PROG}: error: {message}\n")
 
 
+def _default_text(name) -> str:
+    value = getattr(LESSON_EXAMPLE, name)
+    if name == "Gamma" and value is None:
+        return "diagonal " + " ".join(f"{v:g}" for v in np.diag(LESSON_EXAMPLE.Gamma_matrix))
+    if name == "Q" and value is None:
+        return "identity"
+    if name == "x0" and value is None:
+        return " ".join(f"{v:g}" for v in LESSON_EXAMPLE.initial_state()[:LESSON_EXAMPLE.order])
+    if value is None:
+        return "zero"
+    if isinstance(value, tuple):
+        return " ".join(f"{v:g}" for v in value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The parser: output options, then one option per :class:`LoopSpec` setting."""
     p = _Parser(prog=PROG, description="Simulate sign-corrected MRAC (defaults: the lesson's second-order example).",
                 argument_default=argparse.SUPPRESS)
     out = p.add_argument_group("output")
     out.add_argument("--csv", metavar="PATH", default="mrac_lesson.csv", help="CSV file (default: %(default)s)")
     out.add_argument("--plots", metavar="DIR", default=".", help="folder for the two PNG figures (default: .)")
     out.add_argument("--no-plots", action="store_true", default=False, help="do not write the figures")
-    sys_ = p.add_argument_group("plant, model and controller")
-    sys_.add_argument("--plant-a", dest="plant_a", nargs="+", type=float, metavar="A",
-                      help="plant coefficients a1 ... an, last row of A_p = [-a1 ... -an] (default: 1 1.2)")
-    sys_.add_argument("--model-a", dest="model_a", nargs="+", type=float, metavar="A",
-                      help="reference-model coefficients (default: 4 4)")
-    sys_.add_argument("--bm", type=float, help="reference-model gain b_m (default: 4)")
-    sys_.add_argument("--bp", type=float, help="plant gain b_p, nonzero (default: 2)")
-    sys_.add_argument("--sign", help="implemented sign s_hat, +1 or -1 (default: +1)")
-    sys_.add_argument("--gamma", nargs="+", type=float, metavar="G",
-                      help="diagonal of Gamma, n+1 positive values (default: 8 8 5)")
-    sys_.add_argument("--x0", nargs="+", type=float, metavar="X", help="plant initial state (default: 0.7 -0.4)")
-    run = p.add_argument_group("run")
-    run.add_argument("--t-final", dest="t_final", type=float, help="horizon in s (default: 20)")
-    run.add_argument("--dt", type=float, help="RK4 step in s (default: 0.002)")
-    run.add_argument("--solver", choices=SOLVERS, help="rk4 (fixed step) or rk45 (adaptive) (default: rk4)")
-    run.add_argument("--reference", choices=REFERENCE_KINDS, help="command r(t) (default: step)")
-    run.add_argument("--ref-amplitude", dest="ref_amplitude", type=float, help="amplitude of r (default: 1)")
-    run.add_argument("--ref-frequency", dest="ref_frequency", type=float, help="frequency of r in Hz (default: 0.2)")
+    settings = p.add_argument_group("settings (the names of LoopSpec; defaults: the lesson's example)")
+    for name in FIELDS:
+        flag = "--" + name.replace("_", "-")
+        kwargs = dict(dest=name, help=f"{HELP[name]} (default: {_default_text(name)})")
+        if name in VECTORS:
+            kwargs.update(nargs="+", type=float, metavar="V")
+        elif name == "solver":
+            kwargs.update(choices=SOLVERS)
+        elif name == "reference":
+            kwargs.update(choices=REFERENCE_KINDS)
+        elif name == "sign_b":
+            kwargs.update(metavar="{+1,-1}")
+        else:
+            kwargs.update(type=float, metavar="X")
+        settings.add_argument(flag, **kwargs)
     return p
+
+
+def _square_if_flat(values, n):
+    """A flat list of n*n numbers (n > 1 or given as a matrix on purpose) becomes an n x n matrix."""
+    if len(values) == n * n and n > 1:
+        return np.reshape(values, (n, n)).tolist()
+    return values
 
 
 def _fail(message: str) -> int:
@@ -63,10 +121,24 @@ def _fail(message: str) -> int:
 
 
 def main(argv=None) -> int:
+    """Run the command line; returns the exit status."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted (no file was left half-written)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _main(argv) -> int:
     args = vars(build_parser().parse_args(argv))
     csv_path = Path(args.pop("csv"))
     plots_dir = Path(args.pop("plots"))
     no_plots = args.pop("no_plots")
+    n = len(args.get("a_p", LESSON_EXAMPLE.a_p))
+    if "Gamma" in args:
+        args["Gamma"] = _square_if_flat(args["Gamma"], n + 1)
+    if "Q" in args:
+        args["Q"] = _square_if_flat(args["Q"], n)
     try:
         result = simulate(**args)
     except MRACInputError as exc:
@@ -85,11 +157,16 @@ def main(argv=None) -> int:
             plots_dir.mkdir(parents=True, exist_ok=True)
             for fig, name in zip(lesson_figures(result, dpi=180), ("tracking", "parameters")):
                 path = plots_dir / f"mrac_lesson_{name}.png"
-                fig.savefig(path)
+                with atomic_output(path, "wb") as fh:
+                    fig.savefig(fh, format="png")
                 print(f"Figure: {path.resolve()}")
         except OSError as exc:
             return _fail(f"cannot write the figures to '{plots_dir}': {exc.strerror or exc}")
-    return EXIT_OK if result.success else EXIT_DIVERGED
+        except (ValueError, OverflowError) as exc:  # values matplotlib cannot place on an axis
+            return _fail(f"cannot draw the figures of this run ({exc}); use --no-plots")
+    if result.status == STATUS_SUCCESS:
+        return EXIT_OK
+    return EXIT_DIVERGED if result.status == STATUS_DIVERGED else EXIT_UNTRUSTED
 
 
 if __name__ == "__main__":  # pragma: no cover

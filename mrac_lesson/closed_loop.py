@@ -1,141 +1,140 @@
-"""The adaptive controller and the closed loop it forms with a plant (lesson sections 3-6).
+"""The adaptive controller and the closed loop it forms with a plant (``02_canonical_mrac_model``, ``03``).
 
 :class:`AdaptiveController` holds what the controller knows: the implemented
-sign ``sign_b`` (``s_hat`` of section 6), the adaptation gain ``Gamma`` and the
-Lyapunov weight ``Q``. :class:`ClosedLoop` joins it to a plant and a reference
-model, solves the design equations once and packs the parameters for
-:func:`~mrac_lesson.dynamics.closed_loop_rhs`.
+sign ``sign_b``, the adaptation gain ``Gamma`` and the Lyapunov weight ``Q``.
+:class:`ClosedLoop` joins it to a plant and a reference model, all read from
+one :class:`~mrac_lesson.spec.LoopSpec`, solves the design equations once and
+packs the parameters of :func:`~mrac_lesson.dynamics.closed_loop_rhs`.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .design import lyapunov_matrix, matching_parameters
-from .errors import MRACInputError
+from .dynamics import LoopParams
+from .spec import LoopSpec, spec_from
 from .systems import CanonicalPlant, ReferenceModel, input_vector
-from .validation import as_finite_vector, as_sign, as_spd_matrix
 
-__all__ = ["AdaptiveController", "ClosedLoop", "default_gamma", "default_x0"]
-
-
-def default_gamma(n: int) -> np.ndarray:
-    """The lesson's ``Gamma = diag(8, 8, 5)``, extended to order ``n`` as ``diag(8, ..., 8, 5)``."""
-    return np.append(np.full(n, 8.0), 5.0)
-
-
-def default_x0(n: int) -> np.ndarray:
-    """The lesson's ``x(0) = (0.7, -0.4)``, padded with zeros (or cut) to order ``n``."""
-    x0 = np.zeros(n)
-    x0[: min(n, 2)] = (0.7, -0.4)[: min(n, 2)]
-    return x0
+__all__ = ["AdaptiveController", "ClosedLoop"]
 
 
 @dataclass(frozen=True)
 class AdaptiveController:
-    """Sign-corrected MRAC law ``theta_hat_dot = -s_hat Gamma omega e^T P b0`` (section 4).
+    """Sign-corrected MRAC law ``theta_hat_dot = -s_b Gamma omega e^T P b0`` (``03_adaptive_law_and_proof``).
 
-    Parameters
+    Attributes
     ----------
-    sign_b : {+1, -1}
-        The implemented sign ``s_hat``. The lesson's theorem needs
-        ``s_hat = sgn(b_p)``; the opposite value is allowed for the
-        wrong-sign experiment of section 6.
-    Gamma : (n + 1,) or (n + 1, n + 1) array_like
-        Adaptation gain, symmetric positive definite (a vector means a diagonal).
-    Q : (n, n) array_like or None
-        Weight of the Lyapunov equation; ``None`` is the identity.
+    sign_b : {+1.0, -1.0}
+        The implemented sign ``s_b``. The theorem needs ``s_b = sgn(b_p)``;
+        the opposite value is the experiment of ``04_wrong_sign``.
+    Gamma : (n + 1, n + 1) ndarray
+        Adaptation gain, symmetric positive definite.
+    Q : (n, n) ndarray
+        Weight of the Lyapunov equation.
     """
 
-    sign_b: float = 1.0
-    Gamma: np.ndarray = None
-    Q: np.ndarray = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "sign_b", as_sign(self.sign_b, "sign"))
+    sign_b: float
+    Gamma: np.ndarray = field(compare=False)
+    Q: np.ndarray = field(compare=False)
 
 
 @dataclass(frozen=True)
 class ClosedLoop:
-    """Plant, reference model and adaptive controller, with the design solved.
+    """Plant, reference model and adaptive controller of one :class:`~mrac_lesson.spec.LoopSpec`, design solved.
+
+    Two loops are equal when their specs are; a loop is hashable.
 
     Attributes
     ----------
+    spec : LoopSpec
+    plant : CanonicalPlant
+    model : ReferenceModel
+    controller : AdaptiveController
     theta_star : ndarray
-        Matching parameters ``[theta_x*; theta_r*]`` (section 3).
+        Matching parameters ``[theta_x*; theta_r*]`` (``02_canonical_mrac_model``).
     P : ndarray
-        Solution of ``A_m^T P + P A_m = -Q`` (section 4).
+        Solution of ``A_m^T P + P A_m = -Q`` (``03_adaptive_law_and_proof``).
     Pb0 : ndarray
         ``P b0``, so that ``sigma_e = e^T P b0``.
-    params : tuple
-        ``(A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b)`` for the compiled right-hand side.
+    params : LoopParams
+        The parameters of :func:`~mrac_lesson.dynamics.closed_loop_rhs`.
     """
 
-    plant: CanonicalPlant
-    model: ReferenceModel
-    controller: AdaptiveController = field(default_factory=AdaptiveController)
-    Gamma: np.ndarray = field(init=False, repr=False)
-    Q: np.ndarray = field(init=False, repr=False)
-    P: np.ndarray = field(init=False, repr=False)
-    Pb0: np.ndarray = field(init=False, repr=False)
-    theta_star: np.ndarray = field(init=False, repr=False)
+    spec: LoopSpec
+    plant: CanonicalPlant = field(init=False, repr=False, compare=False)
+    model: ReferenceModel = field(init=False, repr=False, compare=False)
+    controller: AdaptiveController = field(init=False, repr=False, compare=False)
+    P: np.ndarray = field(init=False, repr=False, compare=False)
+    Pb0: np.ndarray = field(init=False, repr=False, compare=False)
+    theta_star: np.ndarray = field(init=False, repr=False, compare=False)
+    params: LoopParams = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        n = self.plant.order
-        if self.model.order != n:
-            raise MRACInputError(
-                "model_a", f"the model has order {self.model.order} but the plant has order {n}: they must match"
-            )
-        gamma = default_gamma(n) if self.controller.Gamma is None else self.controller.Gamma
-        object.__setattr__(self, "Gamma", as_spd_matrix(gamma, "gamma", n + 1))
-        Q = np.eye(n) if self.controller.Q is None else as_spd_matrix(self.controller.Q, "Q", n)
-        object.__setattr__(self, "Q", Q)
-        P = lyapunov_matrix(self.model.A_m, Q)
-        object.__setattr__(self, "P", P)
-        object.__setattr__(self, "Pb0", np.ascontiguousarray(P @ input_vector(n)))
-        object.__setattr__(
-            self, "theta_star", matching_parameters(self.plant.A_p, self.plant.b_p, self.model.A_m, self.model.b_m)
-        )
+        spec = spec_from(self.spec)
+        object.__setattr__(self, "spec", spec)
+        design = _design(spec.a_p, spec.b_p, spec.a_m, spec.b_m, spec.sign_b, spec.Gamma, spec.Q)
+        for name, value in zip(("plant", "model", "controller", "P", "Pb0", "theta_star", "params"), design):
+            object.__setattr__(self, name, value)
 
     @classmethod
-    def from_coefficients(cls, plant_a=(1.0, 1.2), bp=2.0, model_a=(4.0, 4.0), bm=4.0, sign=1.0, gamma=None, Q=None):
-        """Build the loop from the flat parameters of :func:`mrac_lesson.simulate`."""
-        return cls(CanonicalPlant(plant_a, bp), ReferenceModel(model_a, bm), AdaptiveController(sign, gamma, Q))
+    def from_spec(cls, spec: LoopSpec | None = None, **changes) -> "ClosedLoop":
+        """The loop of ``spec`` (default the lesson's example) with ``changes`` applied: ``from_spec(b_p=3)``."""
+        return cls(spec_from(spec, changes))
 
     @property
     def order(self) -> int:
         """Plant order ``n``; the augmented state has ``3n + 1`` entries."""
-        return self.plant.order
+        return self.spec.order
 
     @property
     def sign_b(self) -> float:
-        """The implemented sign ``s_hat``."""
+        """The implemented sign ``s_b`` (the plant's true sign is ``plant.sgn_b_p``)."""
         return self.controller.sign_b
 
     @property
-    def sign_mismatch(self) -> bool:
-        """True when the implemented sign contradicts ``sgn(b_p)`` (section 6)."""
-        return self.controller.sign_b != self.plant.sign_b
+    def Gamma(self) -> np.ndarray:
+        return self.controller.Gamma
 
     @property
-    def params(self) -> tuple:
-        """Parameters of :func:`~mrac_lesson.dynamics.closed_loop_rhs`."""
-        return (
-            np.ascontiguousarray(self.plant.A_p),
-            float(self.plant.b_p),
-            np.ascontiguousarray(self.model.A_m),
-            float(self.model.b_m),
-            self.Pb0,
-            np.ascontiguousarray(self.Gamma),
-            float(self.controller.sign_b),
-        )
+    def Q(self) -> np.ndarray:
+        return self.controller.Q
 
-    def initial_state(self, x0=None, xm0=None, theta0=None) -> np.ndarray:
-        """Augmented initial state ``z(0) = [x(0), x_m(0), theta_hat(0)]`` (lesson section 7 defaults)."""
-        n = self.order
-        x0 = default_x0(n) if x0 is None else as_finite_vector(x0, "x0", n)
-        xm0 = np.zeros(n) if xm0 is None else as_finite_vector(xm0, "xm0", n)
-        theta0 = np.zeros(n + 1) if theta0 is None else as_finite_vector(theta0, "theta0", n + 1)
-        return np.concatenate([x0, xm0, theta0])
+    @property
+    def sign_mismatch(self) -> bool:
+        """True when the implemented sign contradicts ``sgn(b_p)`` (``04_wrong_sign``)."""
+        return self.controller.sign_b != self.plant.sgn_b_p
+
+    def initial_state(self) -> np.ndarray:
+        """Augmented initial state ``z(0) = [x(0), x_m(0), theta_hat(0)]`` of the spec."""
+        return self.spec.initial_state()
+
+
+@functools.lru_cache(maxsize=256)
+def _design(a_p, b_p, a_m, b_m, sign_b, Gamma, Q):
+    """Plant, model, controller, ``P``, ``P b0``, ``theta*`` and the kernel parameters of one loop.
+
+    Solved once per distinct loop and kept (the objects are immutable): an explorer that returns to a
+    setting, or a caller that reruns a loop, does not solve the design again.
+    """
+    n = len(a_p)
+    spec = LoopSpec(a_p=a_p, b_p=b_p, a_m=a_m, b_m=b_m, sign_b=sign_b, Gamma=Gamma, Q=Q, x0=None)
+    plant = CanonicalPlant(a_p, b_p)
+    model = ReferenceModel(a_m, b_m)
+    controller = AdaptiveController(sign_b, _frozen(spec.Gamma_matrix), _frozen(spec.Q_matrix))
+    P = _frozen(lyapunov_matrix(model.A_m, controller.Q))
+    Pb0 = _frozen(P @ input_vector(n))
+    theta_star = _frozen(matching_parameters(plant.A_p, plant.b_p, model.A_m, model.b_m))
+    params = LoopParams(_frozen(plant.A_p), plant.b_p, _frozen(model.A_m), model.b_m, Pb0, controller.Gamma,
+                        controller.sign_b)
+    return plant, model, controller, P, Pb0, theta_star, params
+
+
+def _frozen(arr) -> np.ndarray:
+    """A C-contiguous float64 copy that cannot be written (a loop's matrices never change)."""
+    out = np.array(arr, dtype=float, order="C")
+    out.setflags(write=False)
+    return out

@@ -1,33 +1,36 @@
-"""Lyapunov diagnostics along a simulated trajectory (lesson sections 5 and 6).
+"""Lyapunov diagnostics along a simulated trajectory (``03_adaptive_law_and_proof``, ``04_wrong_sign``).
 
-For a trajectory ``z(t)`` of the closed loop these functions return
+For a trajectory ``z(t)`` of the closed loop :func:`compute_diagnostics` returns
 
-* ``V = 1/2 e^T P e + 1/2 |b_p| theta_tilde^T Gamma^-1 theta_tilde``  (section 5),
+* ``V = 1/2 e^T P e + 1/2 |b_p| theta_tilde^T Gamma^-1 theta_tilde``,
 * ``V_dot`` by the chain rule, ``grad V(z) . z_dot`` with ``z_dot`` from
   :func:`~mrac_lesson.dynamics.closed_loop_rhs`, i.e. from the equations
   actually integrated and not from the cancelled formula,
 * the dissipation term ``-1/2 e^T Q e`` and the mixed term
-  ``(b_p - |b_p| s_hat) sigma_e theta_tilde^T omega`` of section 6, so that
-  ``V_dot = dissipation + mixed`` can be checked, and ``mixed = 0`` for the
-  correct sign, ``mixed = 2 b_p sigma_e theta_tilde^T omega`` for the wrong one.
+  ``(b_p - |b_p| s_b) sigma_e theta_tilde^T omega``, so that
+  ``V_dot = dissipation + mixed`` can be checked: the mixed term's coefficient
+  is zero for the right sign and ``2 b_p`` for the wrong one.
 
 The simulator knows ``b_p``; the controller never reads ``|b_p|``.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import lyapunov_terms_along
+from .dynamics import DiagnosticBuffers, announce_compile, lyapunov_terms_along
+from .errors import MRACWarning
+from .values import ArrayValue, read_only
 
 __all__ = ["Diagnostics", "compute_diagnostics"]
 
 
-@dataclass(frozen=True)
-class Diagnostics:
-    """Signals of the proof along a trajectory, one entry per sample."""
+@dataclass(frozen=True, eq=False)
+class Diagnostics(ArrayValue):
+    """Signals of the proof along a trajectory, one entry (or row) per sample."""
 
     u: np.ndarray
     sigma_e: np.ndarray
@@ -44,7 +47,10 @@ def compute_diagnostics(z, r, loop) -> Diagnostics:
 
     ``V_dot`` is ``grad V . z_dot`` with ``dV/dx = P e``, ``dV/dx_m = -P e`` and
     ``dV/dtheta_hat = |b_p| Gamma^-1 theta_tilde``, where ``z_dot`` comes from
-    :func:`~mrac_lesson.dynamics.closed_loop_rhs`.
+    :func:`~mrac_lesson.dynamics.closed_loop_rhs`. Signals that overflow
+    float64 (a state near the overflow range) are reported with one
+    :class:`~mrac_lesson.errors.MRACWarning` and are ``nan``, never ``inf``
+    passed off as a number.
 
     Parameters
     ----------
@@ -58,9 +64,23 @@ def compute_diagnostics(z, r, loop) -> Diagnostics:
     z = np.ascontiguousarray(z, dtype=float)
     r = np.ascontiguousarray(r, dtype=float)
     N, n = z.shape[0], loop.order
-    out = dict(z_dot=np.empty_like(z), u=np.empty(N), sigma_e=np.empty(N), theta_tilde=np.empty((N, n + 1)),
-               V=np.empty(N), V_dot=np.empty(N), dissipation=np.empty(N), mixed_term=np.empty(N))
-    lyapunov_terms_along(z, r, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star,
-                         out["z_dot"], out["u"], out["sigma_e"], out["theta_tilde"], out["V"], out["V_dot"],
-                         out["dissipation"], out["mixed_term"])
-    return Diagnostics(**out)
+    out = DiagnosticBuffers(z_dot=np.empty_like(z), u=np.empty(N), sigma_e=np.empty(N),
+                            theta_tilde=np.empty((N, n + 1)), V=np.empty(N), V_dot=np.empty(N),
+                            dissipation=np.empty(N), mixed_term=np.empty(N))
+    done = announce_compile(lyapunov_terms_along, "the Lyapunov diagnostics")
+    with np.errstate(all="ignore"):
+        lyapunov_terms_along(z, r, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star, out)
+    done()
+    finite_state = np.all(np.isfinite(z), axis=1)
+    overflow = False
+    for name in ("V", "V_dot", "dissipation", "mixed_term", "u", "sigma_e"):
+        values = getattr(out, name)
+        bad = finite_state & ~np.isfinite(values)
+        if bad.any():
+            values[bad] = np.nan
+            overflow = True
+    if overflow:
+        warnings.warn("the Lyapunov diagnostics overflow float64 at some samples; they are nan there "
+                      "(the state is finite: the magnitudes are beyond what V can represent)", MRACWarning,
+                      stacklevel=3)
+    return Diagnostics(**{name: read_only(getattr(out, name)) for name in DiagnosticBuffers._fields})

@@ -1,60 +1,82 @@
-"""The closed-loop right-hand side, the one place where the loop's equations live.
+"""The closed-loop right-hand side, the one place where the loop's equations live, and every compiled kernel.
 
-Augmented state (lesson section 8)::
+Augmented state (``02_canonical_mrac_model``)::
 
     z = [x (n), x_m (n), theta_hat (n + 1)]
 
-Equations implemented by :func:`closed_loop_rhs`:
+Equations implemented by :func:`closed_loop_rhs` (derived in ``02`` and ``03_adaptive_law_and_proof``):
 
-* regressor and control law, section 3:  ``omega = [x; r]``,  ``u = theta_hat^T omega``
-* plant, section 2/3:                    ``x_dot  = A_p x + b_p b0 u``
-* reference model, section 3:            ``x_m_dot = A_m x_m + b_m b0 r``
-* filtered error, section 4:             ``sigma_e = e^T P b0``,  ``e = x - x_m``
-* adaptive law, sections 4 and 6:        ``theta_hat_dot = -s_hat Gamma omega sigma_e``
+* regressor and control law:  ``omega = [x; r]``,  ``u = theta_hat^T omega``
+* plant:                      ``x_dot  = A_p x + b_p b0 u``
+* reference model:            ``x_m_dot = A_m x_m + b_m b0 r``
+* filtered error:             ``sigma_e = e^T P b0``,  ``e = x - x_m``
+* adaptive law:               ``theta_hat_dot = -s_b Gamma omega sigma_e``
 
-``s_hat`` is the *implemented* sign (``sign_b`` of the controller); the true
-``b_p`` only enters the plant row. Every integrator, the diagnostics, the
-batch runner and the widgets call this function; it is compiled with numba
-and also callable from plain Python.
+``s_b`` is the *implemented* sign (``sign_b``); the true ``b_p`` only enters
+the plant row. Every integrator, the diagnostics, the batch runner and the
+widgets call this function; it is compiled with numba and also callable from
+plain Python.
 
 Every compiled kernel of the package lives in this file: numba's on-disk cache
 is invalidated per source file, so a kernel that calls :func:`closed_loop_rhs`
 from another file could keep running an old copy of it after an edit.
 
-The loop parameters travel together as the tuple ``params``::
-
-    params = (A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b)
-
-with float64 C-contiguous arrays and float scalars.
+The loop's parameters travel as the named tuple :class:`LoopParams` (numba
+reads it by field name), so adding a term to the law means adding a field
+here and using it in :func:`closed_loop_rhs`.
 """
 
 from __future__ import annotations
+
+import os
+import sys
+import time
+from collections import namedtuple
+
+from . import numba_cache
 
 import numpy as np
 from numba import njit, prange
 
 __all__ = [
+    "LoopParams",
+    "BatchParams",
+    "BATCH_STATS",
+    "DiagnosticBuffers",
     "closed_loop_rhs",
-    "rk4_step",
-    "rk4_integrate",
-    "rk4_final",
+    "rk4_run",
     "rk4_batch",
     "lyapunov_terms_along",
+    "announce_compile",
     "STOP_OK",
     "STOP_NONFINITE",
     "STOP_BOUND",
 ]
 
+CACHE = numba_cache.CACHE
+
 STOP_OK = 0
 STOP_NONFINITE = 1
 STOP_BOUND = 2
 
+#: Parameters of one loop: float64 C-contiguous arrays and floats.
+LoopParams = namedtuple("LoopParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b"])
+#: Parameters of a sweep: the per-run fields stacked along a first axis (``A_p``, ``b_p``, ``Gamma``,
+#: ``sign_b``, ``r_scale``), the reference model shared (``A_m``, ``b_m``, ``Pb0``).
+BatchParams = namedtuple("BatchParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b", "r_scale"])
+#: Columns of the ``stats`` array a sweep fills, one row per run.
+BATCH_STATS = ("n_kept", "code", "peak_e", "peak_u", "h_rho")
+#: Buffers of :func:`lyapunov_terms_along`, one row per sample.
+DiagnosticBuffers = namedtuple("DiagnosticBuffers",
+                               ["z_dot", "u", "sigma_e", "theta_tilde", "V", "V_dot", "dissipation", "mixed_term"])
 
-@njit(cache=True, inline="always")
+
+@njit(cache=CACHE, inline="always")
 def closed_loop_rhs(z, r, params, dz):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.
 
-    Implements lesson sections 3, 4 and 6 (see the module docstring).
+    Implements the plant, the reference model, the control law and the
+    sign-corrected adaptive law (see the module docstring).
 
     Parameters
     ----------
@@ -62,8 +84,7 @@ def closed_loop_rhs(z, r, params, dz):
         Augmented state ``[x, x_m, theta_hat]``.
     r : float
         Reference command ``r(t)`` at this instant.
-    params : tuple
-        ``(A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b)``.
+    params : LoopParams
     dz : (3n + 1,) float64 array
         Output buffer for ``z_dot``.
     """
@@ -89,7 +110,7 @@ def closed_loop_rhs(z, r, params, dz):
         dz[n + i] = acc_m
     dz[n - 1] += b_p * u
     dz[2 * n - 1] += b_m * r
-    # theta_hat_dot = -s_hat Gamma omega sigma_e
+    # theta_hat_dot = -s_b Gamma omega sigma_e
     gain = -sign_b * sigma_e
     for i in range(n + 1):
         acc = Gamma[i, n] * r
@@ -99,153 +120,141 @@ def closed_loop_rhs(z, r, params, dz):
     return u, sigma_e
 
 
-@njit(cache=True, inline="always")
-def rk4_step(z, r0, r_half, r1, h, params, k1, k2, k3, k4, tmp, z_next):
-    """One classical fourth-order Runge-Kutta step of the closed loop (lesson section 8).
+@njit(cache=CACHE)
+def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
+    """Classical fourth-order Runge-Kutta of the closed loop (the lesson's integrator), ``steps`` steps of ``h``.
 
-    ``r0, r_half, r1`` are the reference at ``t``, ``t + h/2`` and ``t + h``.
-    ``k1 ... tmp`` are work buffers; the new state is written into ``z_next``.
-    """
-    m = z.shape[0]
-    closed_loop_rhs(z, r0, params, k1)
-    for i in range(m):
-        tmp[i] = z[i] + (0.5 * h) * k1[i]
-    closed_loop_rhs(tmp, r_half, params, k2)
-    for i in range(m):
-        tmp[i] = z[i] + (0.5 * h) * k2[i]
-    closed_loop_rhs(tmp, r_half, params, k3)
-    for i in range(m):
-        tmp[i] = z[i] + h * k3[i]
-    closed_loop_rhs(tmp, r1, params, k4)
-    for i in range(m):
-        z_next[i] = z[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-@njit(cache=True, inline="always")
-def _check(z, bound):
-    """STOP_NONFINITE, STOP_BOUND or STOP_OK for the sample ``z``."""
-    for i in range(z.shape[0]):
-        if not np.isfinite(z[i]):
-            return STOP_NONFINITE
-    for i in range(z.shape[0]):
-        if abs(z[i]) > bound:
-            return STOP_BOUND
-    return STOP_OK
-
-
-@njit(cache=True)
-def rk4_integrate(z0, r_grid, h, params, bound, out):
-    """Fixed-step RK4 from ``z0``, writing every sample into ``out``.
-
-    ``r_grid`` holds ``r`` on the half-step grid (``2 * steps + 1`` values).
-    Stops at the first sample that is not finite or has a component beyond
-    ``bound`` in magnitude.
+    ``r_grid`` holds ``r`` on the half-step grid (``2 * steps + 1`` values),
+    multiplied by ``r_scale``. With ``out`` of ``steps + 1`` rows every sample
+    is kept; with 2 rows only the last two (a sweep). The run stops at the
+    first sample with a component that is not finite or beyond ``bound``.
 
     Returns
     -------
     n_kept : int
-        Number of valid samples at the top of ``out`` (all of them on success).
+        Samples that passed the check (rows ``0 .. n_kept - 1`` of a full ``out``); after a stop the rejected
+        sample is in row ``n_kept`` of a full ``out``, or in the row other than ``last`` of a 2-row one.
     code : int
         ``STOP_OK``, ``STOP_NONFINITE`` or ``STOP_BOUND``.
-    """
-    steps = out.shape[0] - 1
-    m = z0.shape[0]
-    k1 = np.empty(m)
-    k2 = np.empty(m)
-    k3 = np.empty(m)
-    k4 = np.empty(m)
-    tmp = np.empty(m)
-    out[0, :] = z0
-    for k in range(steps):
-        rk4_step(out[k], r_grid[2 * k], r_grid[2 * k + 1], r_grid[2 * k + 2], h, params,
-                 k1, k2, k3, k4, tmp, out[k + 1])
-        code = _check(out[k + 1], bound)
-        if code != STOP_OK:
-            return k + 1, code
-    return steps + 1, STOP_OK
-
-
-@njit(cache=True)
-def rk4_final(z0, r_grid, h, steps, params, bound, z_out):
-    """Like :func:`rk4_integrate` but keeps only the last valid state (for sweeps).
-
-    Returns ``(n_kept, code, peak_e, peak_u)``: the peaks are the largest
-    ``|e_i|`` and ``|u|`` over the valid samples.
+    last : int
+        Row of ``out`` holding the last kept sample.
+    peak_e, peak_u : float
+        Largest ``|e_i|`` and ``|u|`` over the kept samples.
+    h_rho : float
+        Largest ``h rho`` met, where ``rho = ||k3 - k2|| / ||h (k2 - k1) / 2||`` estimates the loop's fastest
+        rate along the run (the stages differ by ``h/2 (k2 - k1)``, their slopes by ``k3 - k2``): RK4 is
+        accurate for ``h rho`` well below 1 and unstable beyond about 2.8.
     """
     m = z0.shape[0]
     n = (m - 1) // 3
+    keep_all = out.shape[0] > 2
     k1 = np.empty(m)
     k2 = np.empty(m)
     k3 = np.empty(m)
     k4 = np.empty(m)
     tmp = np.empty(m)
     z = z0.copy()
-    z_new = np.empty(m)
-    z_out[:] = z0
-    u, _ = closed_loop_rhs(z, r_grid[0], params, k1)
-    peak_u = abs(u)
+    z_next = np.empty(m)
+    half = 0.5 * h
+    sixth = h / 6.0
+    out[0, :] = z0
     peak_e = 0.0
     for i in range(n):
-        peak_e = max(peak_e, abs(z[i] - z[n + i]))
+        peak_e = max(peak_e, abs(z0[i] - z0[n + i]))
+    peak_u = 0.0
+    h_rho2 = 0.0
     for k in range(steps):
-        rk4_step(z, r_grid[2 * k], r_grid[2 * k + 1], r_grid[2 * k + 2], h, params,
-                 k1, k2, k3, k4, tmp, z_new)
-        code = _check(z_new, bound)
-        if code != STOP_OK:
-            return k + 1, code, peak_e, peak_u
-        z[:] = z_new
-        z_out[:] = z
-        u, _ = closed_loop_rhs(z, r_grid[2 * k + 2], params, k1)
+        u, _ = closed_loop_rhs(z, r_scale * r_grid[2 * k], params, k1)
         peak_u = max(peak_u, abs(u))
+        r_half = r_scale * r_grid[2 * k + 1]
+        for i in range(m):
+            tmp[i] = z[i] + half * k1[i]
+        closed_loop_rhs(tmp, r_half, params, k2)
+        for i in range(m):
+            tmp[i] = z[i] + half * k2[i]
+        closed_loop_rhs(tmp, r_half, params, k3)
+        for i in range(m):
+            tmp[i] = z[i] + h * k3[i]
+        closed_loop_rhs(tmp, r_scale * r_grid[2 * k + 2], params, k4)
+        d21 = 0.0
+        d32 = 0.0
+        s11 = 0.0
+        ok = True
+        for i in range(m):
+            v = z[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            z_next[i] = v
+            ok = ok and abs(v) <= bound
+            a = k2[i] - k1[i]
+            b = k3[i] - k2[i]
+            d21 += a * a
+            d32 += b * b
+            s11 += k1[i] * k1[i]
+        if d32 > h_rho2 * d21 and d21 > 1e-20 * s11 and d21 > 1e-300:
+            h_rho2 = d32 / d21
+        row = k + 1 if keep_all else (k + 1) % 2
+        out[row, :] = z_next
+        if not ok:
+            code = STOP_BOUND
+            for i in range(m):
+                if not np.isfinite(z_next[i]):
+                    code = STOP_NONFINITE
+            return k + 1, code, (k if keep_all else k % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2)
         for i in range(n):
-            peak_e = max(peak_e, abs(z[i] - z[n + i]))
-    return steps + 1, STOP_OK, peak_e, peak_u
+            peak_e = max(peak_e, abs(z_next[i] - z_next[n + i]))
+        z, z_next = z_next, z
+    u, _ = closed_loop_rhs(z, r_scale * r_grid[2 * steps], params, k1)
+    peak_u = max(peak_u, abs(u))
+    return steps + 1, STOP_OK, (steps if keep_all else steps % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2)
 
 
-@njit(cache=True, parallel=True)
-def rk4_batch(z0, r_grid, amplitude, h, steps, A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b, bound,
-              z_final, n_kept, code, peak_e, peak_u):
-    """Run :func:`rk4_final` for many parameter sets in parallel.
+@njit(cache=CACHE, parallel=True)
+def rk4_batch(z0, r_grid, h, steps, batch, bound, z_final, z_rejected, stats):
+    """:func:`rk4_run` for many loops in parallel, keeping the last state, the peaks and ``h rho`` of each.
 
-    Run ``j`` uses ``A_p[j], b_p[j], Gamma[j], sign_b[j], z0[j]`` and the shared
-    reference grid scaled by ``amplitude[j]``; results go into the output arrays.
+    Run ``j`` uses row ``j`` of ``z0`` and of the per-run fields of ``batch``
+    (a :class:`BatchParams`). Its last kept state goes into ``z_final[j]``, the
+    state it rejected (after a stop) into ``z_rejected[j]``, and
+    ``stats[j]`` receives the columns of :data:`BATCH_STATS`. (The outputs are
+    plain arrays: numba's parallel loop loses writes made through a tuple's fields.)
     """
     runs = z0.shape[0]
+    m = z0.shape[1]
+    A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b, r_scale = batch
     for j in prange(runs):
-        params = (A_p[j], b_p[j], A_m, b_m, Pb0, Gamma[j], sign_b[j])
-        r_j = r_grid * amplitude[j]
-        kept, c, pe, pu = rk4_final(z0[j], r_j, h, steps, params, bound, z_final[j])
-        n_kept[j] = kept
-        code[j] = c
-        peak_e[j] = pe
-        peak_u[j] = pu
+        params = LoopParams(A_p[j], b_p[j], A_m, b_m, Pb0, Gamma[j], sign_b[j])
+        ring = np.empty((2, m))
+        kept, code, last, pe, pu, hr = rk4_run(z0[j], r_grid, r_scale[j], h, steps, params, bound, ring)
+        z_final[j, :] = ring[last]
+        z_rejected[j, :] = ring[1 - last]
+        row = np.array([float(kept), float(code), pe, pu, hr])
+        stats[j, :] = row
 
 
-@njit(cache=True)
-def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, z_dot, u, sigma_e, theta_tilde, V, V_dot,
-                         dissipation, mixed):
-    """The Lyapunov signals of lesson sections 5-6 at every sample of a trajectory.
+@njit(cache=CACHE)
+def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, out):
+    """The Lyapunov signals of ``03_adaptive_law_and_proof`` and ``04_wrong_sign`` at every sample.
 
     For each row ``z[k]`` it evaluates :func:`closed_loop_rhs` (giving ``z_dot``,
     ``u`` and ``sigma_e``), then ``theta_tilde = theta_hat - theta*``,
     ``V = 1/2 e^T P e + 1/2 |b_p| theta_tilde^T Gamma^-1 theta_tilde``, the
     chain-rule ``V_dot = (P e) . e_dot + |b_p| (Gamma^-1 theta_tilde) . theta_hat_dot``,
-    ``dissipation = -1/2 e^T Q e`` and ``mixed = (b_p - |b_p| s_hat) sigma_e theta_tilde^T omega``.
+    ``dissipation = -1/2 e^T Q e`` and ``mixed = (b_p - |b_p| s_b) sigma_e theta_tilde^T omega``,
+    into the buffers of ``out`` (a :class:`DiagnosticBuffers`).
     :func:`mrac_lesson.diagnostics.compute_diagnostics` is the Python front end.
     """
-    b_p = params[1]
-    sign_b = params[6]
-    abs_bp = abs(b_p)
-    coeff = b_p - abs_bp * sign_b
+    abs_bp = abs(params.b_p)
+    coeff = params.b_p - abs_bp * params.sign_b
     n = P.shape[0]
     m = n + 1
     e = np.empty(n)
     for k in range(z.shape[0]):
-        u[k], sigma_e[k] = closed_loop_rhs(z[k], r[k], params, z_dot[k])
+        out.u[k], out.sigma_e[k] = closed_loop_rhs(z[k], r[k], params, out.z_dot[k])
+        z_dot = out.z_dot[k]
+        theta_tilde = out.theta_tilde[k]
         for i in range(n):
             e[i] = z[k, i] - z[k, n + i]
         for i in range(m):
-            theta_tilde[k, i] = z[k, 2 * n + i] - theta_star[i]
+            theta_tilde[i] = z[k, 2 * n + i] - theta_star[i]
         ePe = 0.0
         eQe = 0.0
         Pe_edot = 0.0
@@ -257,19 +266,49 @@ def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, z_dot, u, si
                 Qe_i += Q[i, j] * e[j]
             ePe += e[i] * Pe_i
             eQe += e[i] * Qe_i
-            Pe_edot += Pe_i * (z_dot[k, i] - z_dot[k, n + i])
+            Pe_edot += Pe_i * (z_dot[i] - z_dot[n + i])
         tGt = 0.0
         tG_thdot = 0.0
-        t_omega = theta_tilde[k, n] * r[k]
+        t_omega = theta_tilde[n] * r[k]
         for i in range(m):
             Gt_i = 0.0
             for j in range(m):
-                Gt_i += Gamma_inv[i, j] * theta_tilde[k, j]
-            tGt += theta_tilde[k, i] * Gt_i
-            tG_thdot += Gt_i * z_dot[k, 2 * n + i]
+                Gt_i += Gamma_inv[i, j] * theta_tilde[j]
+            tGt += theta_tilde[i] * Gt_i
+            tG_thdot += Gt_i * z_dot[2 * n + i]
         for i in range(n):
-            t_omega += theta_tilde[k, i] * z[k, i]
-        V[k] = 0.5 * ePe + 0.5 * abs_bp * tGt
-        V_dot[k] = Pe_edot + abs_bp * tG_thdot
-        dissipation[k] = -0.5 * eQe
-        mixed[k] = coeff * sigma_e[k] * t_omega
+            t_omega += theta_tilde[i] * z[k, i]
+        out.V[k] = 0.5 * ePe + 0.5 * abs_bp * tGt
+        out.V_dot[k] = Pe_edot + abs_bp * tG_thdot
+        out.dissipation[k] = -0.5 * eQe
+        out.mixed_term[k] = coeff * out.sigma_e[k] * t_omega
+
+
+def _cached_on_disk(kernel) -> bool:
+    """Whether numba's on-disk cache holds an index for ``kernel`` (then the first call loads, not compiles)."""
+    try:
+        return os.path.exists(kernel._cache._cache_file._index_path)
+    except AttributeError:  # uncached kernels, or another numba layout
+        return False
+
+
+def announce_compile(kernel, what: str):
+    """Call before a kernel's first use in a process: says in one line when compiling starts and how long it took.
+
+    Returns a function to call once the kernel has run. Numba compiles on the
+    first call in a new environment (about 3-10 s) and loads from its cache
+    afterwards, silently.
+    """
+    if kernel.signatures:
+        return lambda: None
+    cached = _cached_on_disk(kernel)
+    if not cached:
+        print(f"mrac_lesson: compiling {what} (first use in this environment, a few seconds; cached afterwards)",
+              file=sys.stderr, flush=True)
+    start = time.perf_counter()
+
+    def done():
+        elapsed = time.perf_counter() - start
+        if not cached or elapsed > 1.0:
+            print(f"mrac_lesson: {what} ready in {elapsed:.1f} s", file=sys.stderr, flush=True)
+    return done

@@ -2,18 +2,21 @@
 
 ``Explorer()`` builds an ipywidgets app around one matplotlib figure that
 never leaves the kernel: every change of a control reruns
-:func:`mrac_lesson.simulate` (lesson section 7's loop), moves the existing
+:func:`mrac_lesson.simulate` on the explorer's :class:`~mrac_lesson.spec.LoopSpec`
+(default the lesson's example) with the controls' values, moves the existing
 lines to the new data, renders the figure to PNG and hands the bytes to an
 ``ipywidgets.Image``. Nothing is rebuilt, no pyplot state is touched, and the
-same code runs in JupyterLab, under nbval and headless in the tests.
+same code runs in JupyterLab, under nbval and headless in the tests. The lines
+are drawn once by the functions of :mod:`mrac_lesson.plotting`.
 
 Figures: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` dashed;
-``V(t)`` with ``V(0)`` and the wrong-sign mixed term of section 6; ``u(t)``.
+``V(t)`` with ``V(0)`` and the wrong-sign mixed term of ``04_wrong_sign``; ``u(t)``.
 """
 
 from __future__ import annotations
 
 import contextlib
+import html
 import io
 
 import ipywidgets as widgets
@@ -22,12 +25,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image
 
-from .closed_loop import default_gamma
+from . import plotting
 from .errors import MRACInputError
-from .plotting import TIME_LABEL, parameter_labels
 from .references import REFERENCE_KINDS
 from .simulation import simulate
+from .spec import LoopSpec, spec_from
 from .systems import SignDefiniteSet
+from .validation import as_positive_scalar
 
 __all__ = ["Explorer", "BP_VALUES", "B_MINUS", "B_PLUS"]
 
@@ -35,7 +39,8 @@ __all__ = ["Explorer", "BP_VALUES", "B_MINUS", "B_PLUS"]
 B_MINUS, B_PLUS = SignDefiniteSet(-5.0, -0.1), SignDefiniteSet(0.1, 5.0)
 #: Values of the b_p slider: B- and B+ in steps of 0.1 (zero excluded).
 BP_VALUES = tuple(float(v) for v in np.round(np.concatenate([np.arange(-50, 0), np.arange(1, 51)]) * 0.1, 1))
-LESSON = dict(bp=2.0, sign=1.0, reference="step", ref_amplitude=1.0, ref_frequency=0.2, t_final=20.0)
+#: Settings of the spec that the explorer's controls set (the others stay as in the spec).
+CONTROLLED = ("Gamma", "b_p", "sign_b", "reference", "ref_amplitude", "ref_frequency", "t_final")
 
 
 def _envelope(t, y, max_points: int = 1600):
@@ -101,21 +106,23 @@ class Explorer:
 
     Parameters
     ----------
-    plant_a, model_a, bm, dt :
-        Fixed parts of the loop, as in :func:`mrac_lesson.simulate` (default:
-        the lesson's example).
-    width, height, dpi :
+    spec : LoopSpec, optional
+        The loop to explore (default :data:`~mrac_lesson.spec.LESSON_EXAMPLE`); the controls start at its values
+        and the reset button returns to them. ``Gamma`` must be diagonal (one slider per entry).
+    width, height, dpi : float
         Size of the rendered figure in inches and its resolution.
+    **changes
+        Settings applied to ``spec`` first, as in :func:`mrac_lesson.simulate`.
 
     Attributes
     ----------
     controls : dict of ipywidgets
-        ``gamma_0 ... gamma_n`` (log sliders), ``gamma_scale``, ``bp``,
-        ``sign``, ``reference``, ``ref_amplitude``, ``ref_frequency``,
+        ``gamma_0 ... gamma_n`` (log sliders), ``gamma_scale``, ``b_p``,
+        ``sign_b``, ``reference``, ``ref_amplitude``, ``ref_frequency``,
         ``t_final`` and the ``reset`` button.
     status : ipywidgets.HTML
         The final tracking error, peak ``|u|``, whether ``V_dot <= 0`` held,
-        or the time and cause of a divergence.
+        or the time and cause of a stop (:attr:`status_line` is the same as plain text).
     image : ipywidgets.Image
         The figure, redrawn after every change.
     result : SimulationResult or None
@@ -123,15 +130,26 @@ class Explorer:
     last_error : Exception or None
         An unexpected error of the last update (shown in the status, never raised).
     widget : ipywidgets.Widget
-        The whole app; displaying the explorer displays it.
+        The whole app; displaying the explorer displays it (with a PNG of the figure for viewers without a kernel).
     """
 
-    def __init__(self, plant_a=(1.0, 1.2), model_a=(4.0, 4.0), bm=4.0, dt=0.002, width=10.5, height=6.8, dpi=80):
-        self.fixed = dict(plant_a=tuple(plant_a), model_a=tuple(model_a), bm=float(bm), dt=float(dt))
-        self.n = len(self.fixed["plant_a"])
+    def __init__(self, spec: LoopSpec | None = None, *, width=10.5, height=6.8, dpi=80, **changes):
+        self.spec = spec_from(spec, changes)
+        gamma = self.spec.Gamma_matrix
+        if np.count_nonzero(gamma - np.diag(np.diag(gamma))):
+            raise MRACInputError("Gamma", "the explorer sets Gamma with one slider per diagonal entry: give a "
+                                          "diagonal Gamma")
+        if self.spec.b_p not in BP_VALUES:
+            raise MRACInputError("b_p", f"the explorer's slider takes b_p in [-5, -0.1] or [0.1, 5] in steps of "
+                                        f"0.1, got {self.spec.b_p:g}")
+        width = as_positive_scalar(width, "width")
+        height = as_positive_scalar(height, "height")
+        dpi = as_positive_scalar(dpi, "dpi")
+        self.n = self.spec.order
         self.result = None
         self.last_error = None
         self.updates = 0
+        self.status_line = ""
         self._holding = False
         self._build_controls()
         self._build_figure(width, height, dpi)
@@ -150,24 +168,25 @@ class Explorer:
     def _build_controls(self):
         slider = dict(continuous_update=True, style={"description_width": "7em"},
                       layout=widgets.Layout(width="24em"))
+        spec = self.spec
         c = {}
         labels = [f"Γ x{i + 1}" for i in range(self.n)] + ["Γ r"]
-        for i, (label, value) in enumerate(zip(labels, default_gamma(self.n))):
+        for i, (label, value) in enumerate(zip(labels, np.diag(spec.Gamma_matrix))):
             c[f"gamma_{i}"] = _log_slider(float(value), 0.01, 100.0, description=label, **slider)
         c["gamma_scale"] = _log_slider(1.0, 0.01, 100.0, description="Γ scale", **slider)
-        c["bp"] = widgets.SelectionSlider(options=BP_VALUES, value=LESSON["bp"], description="b_p (plant)",
-                                          **slider)
-        c["sign"] = widgets.ToggleButtons(options=[("+1", 1.0), ("-1", -1.0)], value=1.0,
-                                          description="s_b (law)", tooltips=["s_b = +1", "s_b = -1"],
-                                          style={"description_width": "7em", "button_width": "4em"})
-        c["reference"] = widgets.Dropdown(options=REFERENCE_KINDS, value="step", description="reference",
+        c["b_p"] = widgets.SelectionSlider(options=BP_VALUES, value=spec.b_p, description="b_p (plant)", **slider)
+        c["sign_b"] = widgets.ToggleButtons(options=[("+1", 1.0), ("-1", -1.0)], value=spec.sign_b,
+                                            description="s_b (law)", tooltips=["s_b = +1", "s_b = -1"],
+                                            style={"description_width": "7em", "button_width": "4em"})
+        kind = spec.reference if isinstance(spec.reference, str) else "step"
+        c["reference"] = widgets.Dropdown(options=REFERENCE_KINDS, value=kind, description="reference",
                                           style={"description_width": "7em"})
-        c["ref_amplitude"] = widgets.FloatSlider(value=1.0, min=0.1, max=3.0, step=0.1, description="amplitude",
-                                                 **slider)
-        c["ref_frequency"] = _log_slider(0.2, 0.01, 5.0, description="freq. (Hz)", **slider)
-        c["t_final"] = widgets.FloatSlider(value=20.0, min=2.0, max=60.0, step=1.0, description="t_final (s)",
+        c["ref_amplitude"] = widgets.FloatSlider(value=spec.ref_amplitude, min=0.1, max=3.0, step=0.1,
+                                                 description="amplitude", **slider)
+        c["ref_frequency"] = _log_slider(spec.ref_frequency, 0.01, 5.0, description="freq. (Hz)", **slider)
+        c["t_final"] = widgets.FloatSlider(value=spec.t_final, min=2.0, max=60.0, step=1.0, description="t_final (s)",
                                            **slider)
-        c["reset"] = widgets.Button(description="reset to the lesson's example", icon="undo",
+        c["reset"] = widgets.Button(description="reset to the starting settings", icon="undo",
                                     layout=widgets.Layout(width="24em"))
         for name, control in c.items():
             control.add_class(f"mrac-{name.replace('_', '-')}")
@@ -180,33 +199,28 @@ class Explorer:
         fig.subplots_adjust(left=0.08, right=0.985, bottom=0.08, top=0.95, wspace=0.46, hspace=0.36)
         FigureCanvasAgg(fig)
         ax_track, ax_theta, ax_V, ax_u = fig.subplots(2, 2).ravel()
-        lines = {}
-        lines["x"] = [ax_track.plot([], [], lw=1.4, label=f"$x_{i + 1}$")[0] for i in range(self.n)]
-        lines["xm"] = [ax_track.plot([], [], "--", lw=1.2, color=lx.get_color(), label=f"$x_{{m{i + 1}}}$")[0]
-                       for i, lx in enumerate(lines["x"])]
-        ax_track.set(xlabel=TIME_LABEL, ylabel="state (state units)", title="Tracking: $x$ (solid), $x_m$ (dashed)")
-        lines["theta"] = [ax_theta.plot([], [], lw=1.4, label=lab)[0] for lab in parameter_labels(self.n)]
-        lines["theta_star"] = [ax_theta.axhline(0.0, ls="--", lw=1.0, color=l.get_color()) for l in lines["theta"]]
-        ax_theta.set(xlabel=TIME_LABEL, ylabel="estimate (controller units)",
-                     title=r"Estimates $\hat\theta$ (dashed: $\theta^*$)")
-        lines["V"] = ax_V.plot([], [], lw=1.4, color="C0", label="$V(t)$")
-        lines["V0"] = [ax_V.axhline(0.0, color="k", ls=":", lw=1.0, label="$V(0)$")]
-        ax_V.set(xlabel=TIME_LABEL, ylabel="$V$ (energy units)", title="Lyapunov function and mixed term")
         ax_mixed = ax_V.twinx()
-        lines["mixed"] = ax_mixed.plot([], [], lw=1.0, color="C3",
-                                       label=r"$(b_p-|b_p|\hat s_b)\,\sigma_e\tilde\theta^T\omega$")
-        ax_mixed.set_ylabel("mixed term (energy / s)", color="C3")
-        lines["u"] = ax_u.plot([], [], lw=1.2, color="C2", label="$u(t)$")
-        ax_u.set(xlabel=TIME_LABEL, ylabel="$u$ (input units)", title="Control")
+        first = simulate(self.spec)  # the lines are drawn once, from this run
+        lines = {}
+        lines["x"], lines["xm"] = plotting.plot_tracking(ax_track, first, states=None, legend=None)
+        ax_track.set_ylabel("state (state units)")
+        lines["theta"], lines["theta_star"] = plotting.plot_parameters(ax_theta, first, legend=None)
+        lines["V"], lines["V0"] = [[line] for line in plotting.plot_lyapunov(ax_V, first, legend=None)]
+        ax_V.set_title("Lyapunov function and mixed term")
+        lines["mixed"] = plotting.plot_mixed_term(ax_mixed, first)
+        lines["u"] = plotting.plot_control(ax_u, first)
         self._axes = (ax_track, ax_theta, ax_V, ax_mixed, ax_u)
         self._stop_marks = [ax.axvline(0.0, color="r", lw=1.0, alpha=0.7, visible=False)
                             for ax in (ax_track, ax_theta, ax_V, ax_u)]
-        for ax, where in ((ax_track, "lower right"), (ax_theta, "center right")):
-            ax.grid(True, alpha=0.4)
-            ax.legend(loc=where, fontsize="small", ncols=2)
-        ax_u.grid(True, alpha=0.4)
-        ax_V.grid(True, alpha=0.4)
-        ax_V.legend(handles=lines["V"] + lines["V0"] + lines["mixed"], loc="center right", fontsize="small")
+        # legends outside the data area, so that they never cover a curve
+        ax_track.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), fontsize="x-small", ncols=2 * self.n,
+                        frameon=False, borderaxespad=0.1)
+        ax_theta.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), fontsize="x-small", ncols=self.n + 1,
+                        frameon=False, borderaxespad=0.1)
+        ax_V.legend(handles=lines["V"] + lines["V0"] + lines["mixed"], loc="lower left", bbox_to_anchor=(0.0, 1.0),
+                    fontsize="x-small", ncols=3, frameon=False, borderaxespad=0.1)
+        for ax in (ax_track, ax_theta, ax_V):
+            ax.set_title("")
         ax_V.set_zorder(ax_mixed.get_zorder() + 1)  # V and its legend above the mixed term
         ax_V.patch.set_visible(False)
         self.figure = fig
@@ -217,7 +231,7 @@ class Explorer:
     def _layout(self):
         c = self.controls
         gammas = widgets.VBox([c[f"gamma_{i}"] for i in range(self.n + 1)] + [c["gamma_scale"]])
-        plant = widgets.VBox([c["bp"], self.admissible, c["sign"]])
+        plant = widgets.VBox([c["b_p"], self.admissible, c["sign_b"]])
         command = widgets.VBox([c["reference"], c["ref_amplitude"], c["ref_frequency"], c["t_final"], c["reset"]])
         app = widgets.VBox([widgets.HBox([gammas, plant, command]), self.status, self.image])
         app.add_class("mrac-explorer")
@@ -225,22 +239,24 @@ class Explorer:
 
     # state -------------------------------------------------------------------
     def parameters(self) -> dict:
-        """Keyword arguments of :func:`mrac_lesson.simulate` for the current controls."""
+        """The settings the controls give (keywords of :meth:`LoopSpec.replace`)."""
         c = self.controls
         gamma = [c[f"gamma_{i}"].value * c["gamma_scale"].value for i in range(self.n + 1)]
-        return dict(self.fixed, gamma=gamma, bp=float(c["bp"].value), sign=float(c["sign"].value),
+        return dict(Gamma=gamma, b_p=float(c["b_p"].value), sign_b=float(c["sign_b"].value),
                     reference=c["reference"].value, ref_amplitude=c["ref_amplitude"].value,
                     ref_frequency=c["ref_frequency"].value, t_final=c["t_final"].value)
 
     def reset(self):
-        """Put every control back to the lesson's example and redraw once."""
+        """Put every control back to the explorer's starting spec and redraw once."""
         c = self.controls
+        spec = self.spec
         with self._held():
-            for i, value in enumerate(default_gamma(self.n)):
+            for i, value in enumerate(np.diag(spec.Gamma_matrix)):
                 c[f"gamma_{i}"].value = float(value)
             c["gamma_scale"].value = 1.0
-            for name, value in LESSON.items():
-                c[name].value = value
+            for name in CONTROLLED[1:]:
+                value = getattr(spec, name)
+                c[name].value = value if name != "reference" or isinstance(value, str) else "step"
         self.update()
 
     @contextlib.contextmanager
@@ -262,36 +278,44 @@ class Explorer:
         self.updates += 1
         self.last_error = None
         params = self.parameters()
-        bp = params["bp"]
-        kind, B = ("B+", B_PLUS) if bp in B_PLUS else ("B-", B_MINUS)
+        b_p = params["b_p"]
+        kind, B = ("B+", B_PLUS) if b_p in B_PLUS else ("B-", B_MINUS)
         self.admissible.value = (f"<small>admissible set {kind} = [{B.b_lo:g}, {B.b_hi:g}] (zero excluded); "
                                  f"sgn b_p = {B.sign_b:+.0f}</small>")
+        # the frequency does nothing to a step: the slider says so by being disabled
+        self.controls["ref_frequency"].disabled = params["reference"] == "step"
         try:
-            self.result = simulate(**params)
+            self.result = simulate(self.spec.replace(**params))
+            self._draw(self.result)
+            self.status_line = self.describe(self.result)
+            alarm = not self.result.success or self.result.sign_mismatch or not _v_dot_held(self.result)
         except Exception as exc:  # shown in the status line: a student never sees a traceback
             self.result = None
             self._clear_lines()
             if isinstance(exc, MRACInputError):
-                self.status.value = f"<b style='color:#b00'>Invalid input</b>: {exc}"
+                self.status_line = f"Invalid input: {exc}"
             else:
                 self.last_error = exc
-                self.status.value = f"<b style='color:#b00'>Internal error</b>: {type(exc).__name__}: {exc}"
-        else:
-            self._draw(self.result)
-            self.status.value = self.status_text(self.result)
-        self._render()
+                self.status_line = f"Internal error: {type(exc).__name__}: {exc}"
+            alarm = True
+        colour = "#b00" if alarm else "inherit"
+        self.status.value = f"<span style='color:{colour}'>{html.escape(self.status_line)}</span>"
+        try:
+            self._render()
+        except Exception as exc:  # pragma: no cover - a drawing failure is reported, never raised
+            self.last_error = exc
+            self.status.value = f"<span style='color:#b00'>Internal error while drawing: {html.escape(str(exc))}</span>"
 
     @staticmethod
-    def status_text(result) -> str:
-        """One status line for ``result`` (HTML)."""
+    def describe(result) -> str:
+        """One plain-text status line for ``result``."""
+        peak_u = float(np.max(np.abs(result.u)))
         if result.success:
-            held = "yes" if _v_dot_held(result) else "<b style='color:#b00'>no</b>"
-            warning = (" &nbsp;|&nbsp; <b style='color:#b00'>implemented sign opposite to sgn b_p</b>"
-                       if result.sign_mismatch else "")
-            return (f"final tracking error ‖e(T)‖ = {result.final_error_norm:.3e} &nbsp;|&nbsp; "
-                    f"peak |u| = {np.max(np.abs(result.u)):.3g} &nbsp;|&nbsp; V̇ ≤ 0 held: {held}{warning}")
-        return (f"<b style='color:#b00'>{result.message}</b> &nbsp;|&nbsp; "
-                f"{result.t.size} samples kept, peak |u| = {np.max(np.abs(result.u)):.3g}")
+            held = "yes" if _v_dot_held(result) else "no"
+            warning = "  |  implemented sign opposite to sgn b_p" if result.sign_mismatch else ""
+            return (f"final tracking error ‖e(T)‖ = {result.final_error_norm:.3e}  |  peak |u| = {peak_u:.3g}  |  "
+                    f"V̇ ≤ 0 held: {held}{warning}")
+        return f"{result.message}  |  {result.t.size} samples kept, peak |u| = {peak_u:.3g}"
 
     def _clear_lines(self):
         for group in ("x", "xm", "theta", "V", "mixed", "u"):
@@ -378,4 +402,8 @@ class Explorer:
         self.image.value = buffer.getvalue()
 
     def _repr_mimebundle_(self, **kwargs):
-        return self.widget._repr_mimebundle_(**kwargs)
+        """The live widget, plus a PNG of the figure and the status line for viewers without a kernel."""
+        bundle = self.widget._repr_mimebundle_(**kwargs)
+        data = bundle[0] if isinstance(bundle, tuple) else bundle
+        data = dict(data, **{"image/png": self.image.value, "text/plain": self.status_line})
+        return (data, bundle[1]) if isinstance(bundle, tuple) else data

@@ -2,9 +2,10 @@
 
 Each ``plot_*`` function takes an ``ax`` (a :class:`matplotlib.axes.Axes`)
 and a :class:`~mrac_lesson.simulation.SimulationResult`, draws on it, labels
-it and returns the lines it drew, so that a widget can later update them in
-place. :func:`lesson_figures` builds the lesson's two figures as standalone
-:class:`~matplotlib.figure.Figure` objects (for the command line).
+it and returns the artists it drew, so that a widget can later move them in
+place (the explorer of ``08_explorer`` does). :func:`lesson_figures` builds
+the lesson's two figures as standalone :class:`~matplotlib.figure.Figure`
+objects (for the command line).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ __all__ = [
     "parameter_labels",
     "plot_parameters",
     "plot_lyapunov",
+    "plot_mixed_term",
     "plot_lyapunov_rate",
     "plot_control",
     "plot_error_norm",
@@ -26,24 +28,35 @@ __all__ = [
 
 TIME_LABEL = "time t (s)"
 STATE_UNITS = "(state units)"
+MIXED_LABEL = r"mixed term $(b_p-|b_p|s_b)\,\sigma_e\tilde\theta^T\omega$"
 
 
-def _finish(ax, ylabel, title=None):
+def _finish(ax, ylabel, title=None, legend="best"):
     ax.set_xlabel(TIME_LABEL)
     ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
     ax.grid(True, alpha=0.4)
-    ax.legend(loc="best", fontsize="small")
+    if legend:
+        ax.legend(loc=legend, fontsize="small")
 
 
-def plot_tracking(ax, result, state: int = 0):
-    """Plant state ``x_i`` (solid) against the model state ``x_mi`` (dashed)."""
-    i = state + 1
-    lines = ax.plot(result.t, result.x[:, state], label=f"$x_{i}$ (plant)")
-    lines += ax.plot(result.t, result.xm[:, state], "--", label=f"$x_{{m{i}}}$ (reference model)")
-    _finish(ax, f"$x_{i}$, $x_{{m{i}}}$ {STATE_UNITS}", "Tracking")
-    return lines
+def plot_tracking(ax, result, states=0, legend="best"):
+    """Plant states ``x_i`` (solid) against the model states ``x_mi`` (dashed, same colour).
+
+    ``states`` is one index or a sequence of them (``None``: every state).
+    Returns ``(plant_lines, model_lines)``.
+    """
+    index = range(result.n) if states is None else np.atleast_1d(states).tolist()
+    plant, model = [], []
+    for k in index:
+        (line,) = ax.plot(result.t, result.x[:, k], lw=1.4, label=f"$x_{k + 1}$ (plant)")
+        plant.append(line)
+        model += ax.plot(result.t, result.xm[:, k], "--", lw=1.2, color=line.get_color(),
+                         label=f"$x_{{m{k + 1}}}$ (reference model)")
+    names = ", ".join(f"$x_{k + 1}$" for k in index)
+    _finish(ax, f"{names} {STATE_UNITS}", "Tracking: $x$ (solid), $x_m$ (dashed)", legend)
+    return plant, model
 
 
 def parameter_labels(n: int) -> list[str]:
@@ -51,23 +64,33 @@ def parameter_labels(n: int) -> list[str]:
     return [rf"$\hat\theta_{{x{i}}}$" for i in range(1, n + 1)] + [r"$\hat\theta_r$"]
 
 
-def plot_parameters(ax, result, show_star: bool = True):
-    """Estimates ``theta_hat(t)``, with the matching values ``theta*`` as dashed lines of the same colour."""
-    lines = []
+def plot_parameters(ax, result, show_star: bool = True, legend="best"):
+    """Estimates ``theta_hat(t)``, with the matching values ``theta*`` as dashed lines of the same colour.
+
+    Returns ``(estimate_lines, star_lines)``.
+    """
+    lines, stars = [], []
     for k, label in enumerate(parameter_labels(result.n)):
-        (line,) = ax.plot(result.t, result.theta[:, k], label=label)
+        (line,) = ax.plot(result.t, result.theta[:, k], lw=1.4, label=label)
         lines.append(line)
         if show_star:
-            ax.axhline(result.theta_star[k], color=line.get_color(), ls="--", lw=1.0)
-    _finish(ax, "parameter estimate (controller units)", r"Estimates $\hat\theta$ (dashed: $\theta^*$)")
+            stars.append(ax.axhline(result.theta_star[k], color=line.get_color(), ls="--", lw=1.0))
+    _finish(ax, "parameter estimate (controller units)", r"Estimates $\hat\theta$ (dashed: $\theta^*$)", legend)
+    return lines, stars
+
+
+def plot_lyapunov(ax, result, legend="best"):
+    """``V(t)`` with the level ``V(0)`` that the proof says it never exceeds. Returns ``[V_line, V0_line]``."""
+    lines = ax.plot(result.t, result.V, lw=1.4, color="C0", label="$V(t)$")
+    lines.append(ax.axhline(result.V[0], color="k", ls=":", lw=1.0, label="$V(0)$"))
+    _finish(ax, "$V$ (energy units)", "Lyapunov function", legend)
     return lines
 
 
-def plot_lyapunov(ax, result):
-    """``V(t)`` with the level ``V(0)`` that the proof says it never exceeds."""
-    lines = ax.plot(result.t, result.V, label="$V(t)$")
-    lines.append(ax.axhline(result.V[0], color="k", ls=":", lw=1.0, label="$V(0)$"))
-    _finish(ax, "$V$ (energy units)", "Lyapunov function")
+def plot_mixed_term(ax, result):
+    """The mixed term of ``04_wrong_sign`` (zero with the right sign), in red. Returns ``[line]``."""
+    lines = ax.plot(result.t, result.mixed_term, lw=1.0, color="C3", label=MIXED_LABEL)
+    ax.set_ylabel("mixed term (energy units / s)", color="C3")
     return lines
 
 
@@ -75,16 +98,15 @@ def plot_lyapunov_rate(ax, result):
     """Chain-rule ``V_dot`` with its two parts: ``-1/2 e^T Q e`` and the mixed term."""
     lines = ax.plot(result.t, result.V_dot, label=r"$\dot V$ (chain rule)")
     lines += ax.plot(result.t, result.dissipation, "--", label=r"$-\frac{1}{2}e^TQe$")
-    lines += ax.plot(result.t, result.mixed_term, ":",
-                     label=r"mixed term $(b_p-|b_p|\hat s_b)\sigma_e\tilde\theta^T\omega$")
+    lines += ax.plot(result.t, result.mixed_term, ":", label=MIXED_LABEL)
     _finish(ax, r"$\dot V$ (energy units / s)", "Rate of change of V")
     return lines
 
 
-def plot_control(ax, result):
-    """Control signal ``u = theta_hat^T omega``."""
-    lines = ax.plot(result.t, result.u, label="$u(t)$")
-    _finish(ax, "$u$ (input units)", "Control")
+def plot_control(ax, result, legend=None):
+    """Control signal ``u = theta_hat^T omega``. Returns ``[line]``."""
+    lines = ax.plot(result.t, result.u, lw=1.2, color="C2", label="$u(t)$")
+    _finish(ax, "$u$ (input units)", "Control", legend)
     return lines
 
 

@@ -1,74 +1,87 @@
-"""Reference commands ``r(t)`` (the lesson assumes ``r`` bounded and piecewise continuous).
+"""Reference commands ``r(t)`` (the theorem asks for ``r`` bounded and piecewise continuous).
 
-Each reference is a vectorised callable: ``r(t)`` accepts a float or an array
-of times and returns values of the same shape. The fixed-step integrator
-samples ``r`` once on the half-step grid before its compiled loop runs, so any
-callable works there, including one written by a student.
+A reference is either one of the named kinds (:data:`REFERENCE_KINDS`) or any
+callable ``r(t)`` written by the reader: vectorised (``np.sin``), scalar only
+(``math.sin``), constant (``lambda t: 0.5``) or returning a list. Every one
+goes through :func:`as_reference`, the single validation path, which turns it
+into a :class:`Reference` that evaluates on arrays of times and rejects
+values that are not finite real numbers. ``amplitude`` scales every kind,
+callables included, so ``ref_amplitude`` means the same thing everywhere.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import MRACInputError
-from .validation import as_finite_scalar, as_positive_scalar
+from .validation import as_finite_scalar, as_positive_scalar, as_real_array, short_repr
 
-__all__ = ["Step", "Sine", "Square", "MultiSine", "make_reference", "sample_reference", "REFERENCE_KINDS"]
+__all__ = ["Step", "Sine", "Square", "MultiSine", "Reference", "as_reference", "make_reference",
+           "sample_reference", "REFERENCE_KINDS"]
 
 
 @dataclass(frozen=True)
 class Step:
-    """``r(t) = amplitude`` for ``t >= 0`` and 0 before (the lesson's unit step)."""
+    """``r(t) = amplitude`` for ``t >= 0`` and 0 before (the lesson's command is the unit step)."""
 
-    amplitude: float = 1.0
+    amplitude: float
 
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         return np.where(t >= 0.0, self.amplitude, 0.0)
+
+    def at(self, t: float) -> float:
+        return self.amplitude if t >= 0.0 else 0.0
+
+    highest_frequency = 0.0
 
 
 @dataclass(frozen=True)
 class Sine:
     """``r(t) = amplitude * sin(2 pi frequency t)``, frequency in Hz."""
 
-    amplitude: float = 1.0
-    frequency: float = 0.2
+    amplitude: float
+    frequency: float
 
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         return self.amplitude * np.sin(2.0 * np.pi * self.frequency * t)
 
+    def at(self, t: float) -> float:
+        return self.amplitude * math.sin(2.0 * math.pi * self.frequency * t)
+
+    @property
+    def highest_frequency(self) -> float:
+        return self.frequency
+
 
 @dataclass(frozen=True)
-class Square:
+class Square(Sine):
     """Square wave of period ``1/frequency``: ``+amplitude`` for the first half period, then ``-amplitude``."""
-
-    amplitude: float = 1.0
-    frequency: float = 0.2
 
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         phase = np.mod(self.frequency * t, 1.0)
         return np.where(phase < 0.5, self.amplitude, -self.amplitude)
 
+    def at(self, t: float) -> float:
+        return self.amplitude if (self.frequency * t) % 1.0 < 0.5 else -self.amplitude
+
 
 @dataclass(frozen=True)
 class MultiSine:
     """Sum of sines ``sum_k amplitudes[k] sin(2 pi frequencies[k] t)``.
 
-    The default built by :func:`make_reference` uses the harmonics 1, 3 and 7
-    of the base frequency, each with a third of the amplitude: rich enough to
-    excite all parameters of a low-order loop.
+    The one built by :func:`make_reference` uses the harmonics 1, 3 and 7 of
+    the base frequency, each with a third of the amplitude: rich enough to
+    excite every parameter of a low-order loop (see ``03_adaptive_law_and_proof``).
     """
 
-    amplitudes: tuple = (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0)
-    frequencies: tuple = (0.2, 0.6, 1.4)
-
-    def __post_init__(self):
-        if len(self.amplitudes) != len(self.frequencies) or len(self.amplitudes) == 0:
-            raise MRACInputError("frequencies", "needs one frequency per amplitude (and at least one)")
+    amplitudes: tuple
+    frequencies: tuple
 
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
@@ -77,49 +90,119 @@ class MultiSine:
             out = out + amp * np.sin(2.0 * np.pi * freq * t)
         return out
 
+    def at(self, t: float) -> float:
+        return sum(amp * math.sin(2.0 * math.pi * freq * t) for amp, freq in zip(self.amplitudes, self.frequencies))
+
+    @property
+    def highest_frequency(self) -> float:
+        return max(self.frequencies)
+
 
 REFERENCE_KINDS = ("step", "sine", "square", "multisine")
 
 
-def make_reference(reference="step", amplitude: float = 1.0, frequency: float = 0.2):
-    """Build a reference from a name, or check a callable given by the caller.
+def make_reference(kind, amplitude, frequency):
+    """One of the named commands, at ``amplitude`` and ``frequency`` (Hz; the base frequency of ``'multisine'``).
 
-    Parameters
-    ----------
-    reference : {'step', 'sine', 'square', 'multisine'} or callable
-        A name, or any vectorised callable ``r(t)``.
-    amplitude : float
-        Amplitude of the named references.
-    frequency : float
-        Frequency in Hz of the periodic references (the base frequency of
-        ``'multisine'``).
+    The values the suite uses by default are those of :data:`~mrac_lesson.spec.LESSON_EXAMPLE`.
     """
-    if callable(reference):
-        probe = np.asarray(reference(np.array([0.0, 0.5])), dtype=float)
-        if probe.shape != (2,):
-            raise MRACInputError("reference",
-                                 "a callable reference must map an array of times to an array of the same shape")
-        return reference
     amplitude = as_finite_scalar(amplitude, "ref_amplitude")
-    if reference == "step":
+    if kind == "step":
         return Step(amplitude)
     frequency = as_positive_scalar(frequency, "ref_frequency")
-    if reference == "sine":
+    if kind == "sine":
         return Sine(amplitude, frequency)
-    if reference == "square":
+    if kind == "square":
         return Square(amplitude, frequency)
-    if reference == "multisine":
+    if kind == "multisine":
         return MultiSine((amplitude / 3.0,) * 3, (frequency, 3.0 * frequency, 7.0 * frequency))
-    raise MRACInputError("reference", f"must be one of {', '.join(REFERENCE_KINDS)} or a callable, got {reference!r}")
+    raise MRACInputError("reference", f"must be one of {', '.join(REFERENCE_KINDS)} or a callable r(t), "
+                                      f"got {short_repr(kind)}")
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A validated command: ``r(t) = scale * function(t)`` evaluated on arrays of times.
+
+    Built by :func:`as_reference`; ``highest_frequency`` (Hz) is known for the
+    named kinds and ``None`` for a reader's callable.
+    """
+
+    function: object
+    scale: float = 1.0
+    vectorised: bool = True
+    highest_frequency: float | None = None
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        return sample_reference(self, t.reshape(-1)).reshape(t.shape)
+
+    def at(self, t: float) -> float:
+        """``r`` at one time (the adaptive integrator's calls): a fast path for the named kinds."""
+        fast = getattr(self.function, "at", None)
+        if fast is not None:
+            return self.scale * fast(t)
+        return float(sample_reference(self, np.array([t]))[0])
+
+
+def _evaluate(function, t, vectorised: bool):
+    if vectorised:
+        return function(t)
+    return [function(float(ti)) for ti in t]
 
 
 def sample_reference(reference, t) -> np.ndarray:
-    """Evaluate ``reference`` on the times ``t``; reject values that are not finite."""
-    t = np.asarray(t, dtype=float)
-    values = np.asarray(reference(t), dtype=float)
-    if values.shape != t.shape:
-        values = np.broadcast_to(values, t.shape).astype(float)
+    """``r`` at the times ``t`` (1-D), as finite floats; every failure is an ``MRACInputError`` on 'reference'."""
+    if not isinstance(reference, Reference):
+        if isinstance(reference, str):
+            raise MRACInputError("reference", "sample a named command through as_reference(name, amplitude, "
+                                              "frequency)")
+        reference = as_reference(reference, 1.0, None)
+    t = np.asarray(t, dtype=float).reshape(-1)
+    try:
+        raw = _evaluate(reference.function, t, reference.vectorised)
+    except MRACInputError:
+        raise
+    except Exception as exc:  # a reader's r(t) may raise anything: say so in one line
+        raise MRACInputError("reference", f"r(t) raised {type(exc).__name__}: {exc}") from None
+    values = as_real_array(raw, "reference", "numbers (one value of r per time)")
+    if values.ndim == 0:
+        values = np.full(t.shape, float(values))  # a constant command such as lambda t: 0.5
+    elif values.size == t.size:
+        values = values.reshape(t.shape)
+    else:
+        raise MRACInputError("reference", f"r(t) must give one number per time: {t.size} times gave "
+                                          f"{values.size} values of shape {values.shape}")
+    values = values * reference.scale
     if not np.all(np.isfinite(values)):
         bad = t[~np.isfinite(values)][0]
         raise MRACInputError("reference", f"r(t) is not finite at t = {bad:g} s")
     return np.ascontiguousarray(values)
+
+
+def as_reference(reference, amplitude, frequency) -> Reference:
+    """The single validation path of a command: a name or a callable, scaled by ``amplitude``.
+
+    A callable is first tried on an array of times; one that fails there
+    (``math.sin``) is evaluated time by time instead.
+    """
+    if isinstance(reference, Reference):
+        return reference
+    if isinstance(reference, str):
+        named = make_reference(reference, amplitude, frequency)
+        return Reference(named, 1.0, True, named.highest_frequency)
+    if not callable(reference):
+        raise MRACInputError("reference", f"must be one of {', '.join(REFERENCE_KINDS)} or a callable r(t), "
+                                          f"got {short_repr(reference)}")
+    scale = as_finite_scalar(amplitude, "ref_amplitude")
+    probe_t = np.array([0.0, 0.5])
+    vectorised = True
+    try:
+        probe = np.asarray(reference(probe_t))
+        if probe.ndim != 0 and probe.size != probe_t.size:
+            vectorised = False
+    except Exception:
+        vectorised = False
+    checked = Reference(reference, scale, vectorised, None)
+    sample_reference(checked, probe_t)  # one clear error now rather than in the middle of a run
+    return checked

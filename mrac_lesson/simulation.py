@@ -1,110 +1,131 @@
-"""Simulating the closed loop: the result object, the two integrators and the flat entry point.
+"""Simulating the closed loop: the result object, the two integrators and the entry point :func:`simulate`.
 
 :func:`simulate_loop` integrates a :class:`~mrac_lesson.closed_loop.ClosedLoop`
-with the lesson's fixed-step RK4 (section 8, ``dt = 0.002 s``) or with an
-adaptive RK45 (``scipy.integrate.solve_ivp``, ``rtol = 1e-8``,
-``atol = 1e-10``, the lesson's ode45 settings). :func:`simulate` is the same
-with flat keyword arguments whose defaults are the lesson's example of
-section 7.
+with the lesson's fixed-step RK4 (``dt = 0.002 s``) or an adaptive RK45
+(scipy's Dormand-Prince pair, ``rtol = 1e-8``, ``atol = 1e-10``, the lesson's
+ode45 settings). :func:`simulate` is the same with the settings of a
+:class:`~mrac_lesson.spec.LoopSpec` as keywords; its defaults are the lesson's
+example (``05_second_order_example``).
 
-Like ``solve_ivp``, a run never raises because the trajectory diverged: the
-result's ``status`` and ``message`` say what happened, and every sample
-computed before the divergence is kept.
+Like ``scipy.integrate.solve_ivp``, a run never raises because the
+trajectory went wrong: the result's ``status`` and ``message`` say what
+happened, and every sample computed before a stop is kept. Both integrators
+stop the same way:
+
+* at the first sample of the output grid whose state is not finite, or has a
+  component beyond ``bound`` (``t_stop`` is that sample's time; the samples
+  before it are kept);
+* RK4 also watches its own accuracy (``h rho``, the step against the loop's
+  fastest rate along the run) and RK45 its work (at most ``RK45_MAX_STEPS``
+  steps): both report a result they cannot vouch for as such, not as a
+  divergence of the loop.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import inspect
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import RK45
 
 from .closed_loop import ClosedLoop
 from .diagnostics import Diagnostics, compute_diagnostics
-from .dynamics import STOP_BOUND, STOP_NONFINITE, closed_loop_rhs, rk4_integrate
+from .dynamics import STOP_BOUND, STOP_NONFINITE, announce_compile, closed_loop_rhs, rk4_run
 from .errors import DivergenceError, MRACInputError
-from .references import make_reference, sample_reference
-from .validation import as_bound, as_positive_scalar
+from .references import sample_reference
+from .spec import DEFAULT_BOUND, SOLVERS, LoopSpec, spec_from, with_spec_signature
+from .values import ArrayValue, read_only
 
-__all__ = ["SimulationResult", "simulate_loop", "simulate", "time_grid", "SOLVERS", "DEFAULT_BOUND"]
+__all__ = ["SimulationResult", "simulate_loop", "simulate", "SOLVERS", "DEFAULT_BOUND", "STATUS_SUCCESS",
+           "STATUS_DIVERGED", "STATUS_STEP_TOO_LARGE", "STATUS_FAILED", "H_RHO_LIMIT", "RK45_MAX_STEPS",
+           "stop_reason", "status_of"]
 
-SOLVERS = ("rk4", "rk45")
-#: A run stops when a component of z exceeds this magnitude (or turns non-finite).
-DEFAULT_BOUND = 1e10
 RK45_RTOL = 1e-8
 RK45_ATOL = 1e-10
+#: Most steps an adaptive run may take before it stops with ``status = -1``.
+RK45_MAX_STEPS = 50_000
+#: Largest ``h rho`` (step times the loop's fastest rate along the run) for which RK4's numbers are trusted.
+H_RHO_LIMIT = 0.5
 
 STATUS_SUCCESS = 0
 STATUS_DIVERGED = 1
+STATUS_STEP_TOO_LARGE = 2
 STATUS_FAILED = -1
 
 
-def time_grid(t_final, dt):
-    """Sample times ``0, h, ..., t_final`` with ``h <= dt`` dividing ``t_final`` into whole steps.
-
-    ``h = dt`` whenever ``t_final / dt`` is a whole number (as in the lesson);
-    otherwise ``h`` is the largest step below ``dt`` that lands on ``t_final``.
-    """
-    t_final = as_positive_scalar(t_final, "t_final")
-    dt = as_positive_scalar(dt, "dt")
-    if dt > t_final:
-        raise MRACInputError("dt", f"must not exceed t_final = {t_final:g}, got {dt:g}")
-    steps = int(np.ceil(t_final / dt - 1e-9))
-    if steps > 50_000_000:
-        raise MRACInputError("dt", f"gives {steps} steps; use a larger dt or a shorter t_final")
-    return np.linspace(0.0, t_final, steps + 1), t_final / steps
-
-
-@dataclass
-class SimulationResult:
+@dataclass(frozen=True, eq=False)
+class SimulationResult(ArrayValue):
     """Trajectory of one run and the signals of the proof along it.
 
-    Every array has one row per kept sample. The columns of ``z`` are
-    ``[x, x_m, theta_hat]``.
+    Every array has one row per kept sample and is read-only. The columns of
+    ``z`` are ``[x, x_m, theta_hat]``. The signals of the proof (``u``,
+    ``sigma_e``, ``V``, ...) are computed on first access.
 
     Attributes
     ----------
     t : ndarray
         Sample times, s.
+    z, r : ndarray
+        Augmented state and command at the samples.
+    loop : ClosedLoop
+        The loop that was simulated (``loop.spec`` holds every setting).
+    status : int
+        0 finished; 1 diverged (non-finite or beyond ``bound``); 2 the fixed
+        step is too large for this loop (the numbers are not trustworthy,
+        finished or not); -1 the adaptive integrator failed or used its step
+        budget.
+    message : str
+        What happened, in words, with the time of a stop and its cause.
+    t_stop : float or None
+        Time of the first grid sample that was not kept.
+    stop_reason : {'nonfinite', 'bound', 'step', 'solver', 'budget', None}
+    h_rho : float
+        Largest ``h rho`` met along an RK4 run (``nan`` for RK45), see :data:`H_RHO_LIMIT`.
     x, xm, e, theta : ndarray
         Plant state, model state, tracking error ``e = x - x_m`` and estimate ``theta_hat``.
-    u, r : ndarray
-        Control ``u = theta_hat^T omega`` and reference ``r``.
-    sigma_e, theta_tilde, V, V_dot, dissipation, mixed_term : ndarray
-        Diagnostics of lesson sections 5-6 (see :mod:`mrac_lesson.diagnostics`).
-    status : int
-        0 finished, 1 diverged (non-finite or beyond ``bound``), -1 the
-        adaptive integrator failed.
-    message : str
-        What happened, in words, with the time of a divergence and its cause.
-    t_stop : float or None
-        Time of the first sample that was not finite or beyond the bound.
-    stop_reason : {'nonfinite', 'bound', 'solver', None}
-    sign_mismatch : bool
-        The implemented sign contradicts ``sgn(b_p)``.
+    u, sigma_e, theta_tilde, V, V_dot, dissipation, mixed_term : ndarray
+        The signals of ``03_adaptive_law_and_proof`` (see :mod:`mrac_lesson.diagnostics`).
     """
 
     t: np.ndarray
     z: np.ndarray
     r: np.ndarray
     loop: ClosedLoop
-    solver: str
-    dt: float
-    t_final: float
     status: int
     message: str
     t_stop: float | None = None
     stop_reason: str | None = None
-    diagnostics: Diagnostics = field(init=False, repr=False)
+    h_rho: float = float("nan")
 
     def __post_init__(self):
-        self.diagnostics = compute_diagnostics(self.z, self.r, self.loop)
+        for name in ("t", "z", "r"):
+            object.__setattr__(self, name, read_only(getattr(self, name)))
 
-    # state blocks -------------------------------------------------------
+    # settings ----------------------------------------------------------------------------------------------
+    @property
+    def spec(self) -> LoopSpec:
+        return self.loop.spec
+
     @property
     def n(self) -> int:
         return self.loop.order
 
+    @property
+    def solver(self) -> str:
+        return self.spec.solver
+
+    @property
+    def dt(self) -> float:
+        """The step of the output grid (the RK4 step)."""
+        return self.spec.h
+
+    @property
+    def t_final(self) -> float:
+        return self.spec.t_final
+
+    # state blocks --------------------------------------------------------------------------------------------
     @property
     def x(self):
         return self.z[:, : self.n]
@@ -121,7 +142,11 @@ class SimulationResult:
     def theta(self):
         return self.z[:, 2 * self.n:]
 
-    # diagnostics ----------------------------------------------------------
+    # diagnostics, on first access -----------------------------------------------------------------------------
+    @cached_property
+    def diagnostics(self) -> Diagnostics:
+        return compute_diagnostics(self.z, self.r, self.loop)
+
     @property
     def u(self):
         return self.diagnostics.u
@@ -150,7 +175,7 @@ class SimulationResult:
     def mixed_term(self):
         return self.diagnostics.mixed_term
 
-    # summaries -------------------------------------------------------------
+    # summaries ------------------------------------------------------------------------------------------------
     @property
     def success(self) -> bool:
         return self.status == STATUS_SUCCESS
@@ -173,7 +198,7 @@ class SimulationResult:
 
     @property
     def final_error_norm(self) -> float:
-        """``||e(t_end)||`` at the last kept sample (the lesson prints it as 3.254382e-06)."""
+        """``||e(t_end)||`` at the last kept sample (the lesson prints 3.254382e-06)."""
         return float(np.linalg.norm(self.e[-1]))
 
     @property
@@ -181,7 +206,7 @@ class SimulationResult:
         return self.theta[-1].copy()
 
     def summary(self) -> str:
-        """The two lines printed by the lesson's programs, plus the status when it is not success."""
+        """The two lines printed by the lesson's programs, plus the message when the run did not succeed."""
         lines = [
             f"Final tracking-error norm: {self.final_error_norm:.6e}",
             f"Final parameter estimate: [{', '.join(f'{v:.8f}' for v in self.final_theta)}]",
@@ -191,158 +216,197 @@ class SimulationResult:
         return "\n".join(lines)
 
     def to_csv(self, path):
-        """Write the lesson's common CSV schema (see :mod:`mrac_lesson.export`)."""
+        """Write the lesson's common CSV schema (see :mod:`mrac_lesson.export`), atomically."""
         from .export import write_csv
 
         return write_csv(self, path)
 
 
-def _stop_message(loop, t_stop, reason, bound, solver_message=""):
-    what = {
-        "nonfinite": "the state became non-finite",
-        "bound": f"a state left the bound |z| <= {bound:g}",
-        "solver": f"the adaptive integrator failed ({solver_message})",
-    }[reason]
-    cause = "; implemented sign opposite to sgn b_p" if loop.sign_mismatch else ""
-    verb = "stopped" if reason == "solver" else "diverged"
-    return f"Simulation {verb} at t = {t_stop:.3f} s: {what}{cause}."
+# ----------------------------------------------------------------------------------------------------------------
+# The two integrators. Each returns (times, z, reason, t_stop, detail, h_rho).
 
-
-def _run_rk4(loop, z0, reference, t, h, bound):
-    r_grid = sample_reference(reference, np.linspace(0.0, t[-1], 2 * (t.size - 1) + 1))
-    out = np.empty((t.size, z0.size))
-    kept, code = rk4_integrate(z0, r_grid, h, loop.params, bound, out)
-    reason = {STOP_NONFINITE: "nonfinite", STOP_BOUND: "bound"}.get(code)
+def _run_rk4(loop, spec, command, t):
+    steps = t.size - 1
+    r_grid = sample_reference(command, np.linspace(0.0, t[-1], 2 * steps + 1))
+    out = np.empty((t.size, loop.order * 3 + 1))
+    done = announce_compile(rk4_run, "the simulation kernel")
+    kept, code, _, _, _, h_rho = rk4_run(spec.initial_state(), r_grid, 1.0, spec.h, steps, loop.params,
+                                         spec.bound, out)
+    done()
+    reason = None if kept == t.size else stop_reason(loop, code, out[0], out[kept], r_grid[0], r_grid[2 * kept])
     t_stop = float(t[kept]) if reason else None
-    return t[:kept], out[:kept], r_grid[: 2 * kept: 2], reason, t_stop, ""
+    return t[:kept], _trimmed(out, kept), reason, t_stop, "", float(h_rho)
 
 
-def _run_rk45(loop, z0, reference, t, bound):
-    sample_reference(reference, t)  # reject a command that is not finite on the grid, as RK4 does
+def _trimmed(out, kept):
+    """The first ``kept`` rows, copied when they are fewer than the buffer (a stopped run frees the rest)."""
+    return out if kept == out.shape[0] else out[:kept].copy()
+
+
+def stop_reason(loop, code, z0, z_rejected, r0, r_rejected):
+    """Why an RK4 run stopped: ``'nonfinite'`` or ``'bound'`` (the loop diverged), or ``'step'`` (the step's fault).
+
+    With the right sign the exact solution keeps ``V(t) <= V(0)`` (``03_adaptive_law_and_proof``), so a
+    rejected sample whose ``V`` is above ``V(0)``, or not finite, was produced by a step too large for the
+    loop, not by the loop. With the wrong sign no such bound holds and a stop is a divergence.
+    """
+    reason = {STOP_NONFINITE: "nonfinite", STOP_BOUND: "bound"}.get(int(code))
+    if reason is None or loop.sign_mismatch:
+        return reason
+    if not np.all(np.isfinite(z_rejected)):
+        return "step"
+    V = compute_diagnostics(np.vstack([z0, z_rejected]), np.array([r0, r_rejected]), loop).V
+    return reason if V[1] <= V[0] * (1.0 + 1e-6) + 1e-300 else "step"
+
+
+def _run_rk45(loop, spec, command, t):
+    sample_reference(command, t)  # a command that is not finite on the grid is refused, as for RK4
     params = loop.params
+    bound = spec.bound
 
     def fun(time, z):
         dz = np.empty_like(z)
-        closed_loop_rhs(z, float(reference(time)), params, dz)
+        closed_loop_rhs(z, command.at(time), params, dz)
         return dz
 
-    def leaves_bound(time, z):
-        return bound - np.max(np.abs(z)) if np.all(np.isfinite(z)) else -1.0
-
-    leaves_bound.terminal = True
-    leaves_bound.direction = -1
+    z0 = spec.initial_state()
+    out = np.empty((t.size, z0.size))
+    out[0] = z0
+    filled = 1
+    reason, detail = None, ""
     with np.errstate(all="ignore"):
-        sol = solve_ivp(fun, (0.0, t[-1]), z0, method="RK45", t_eval=t, rtol=RK45_RTOL, atol=RK45_ATOL,
-                        events=leaves_bound)
-    finite = np.all(np.isfinite(sol.y.T), axis=1)
-    kept = int(np.argmin(finite)) if not finite.all() else finite.size
-    times, z = sol.t[:kept], np.ascontiguousarray(sol.y.T[:kept])
-    r = sample_reference(reference, times)
-    if sol.status == 1:
-        return times, z, r, "bound", float(sol.t_events[0][0]), ""
-    if kept < finite.size:
-        return times, z, r, "nonfinite", float(sol.t[kept]), ""
-    if sol.status == -1:
-        return times, z, r, "solver", float(t[min(kept, t.size - 1)]), sol.message
-    return times, z, r, None, None, ""
+        solver = RK45(fun, 0.0, z0, float(t[-1]), rtol=RK45_RTOL, atol=RK45_ATOL)
+        steps = 0
+        while solver.status == "running" and reason is None:
+            if steps >= RK45_MAX_STEPS:
+                reason = "budget"
+                break
+            message = solver.step()
+            steps += 1
+            if solver.status == "failed":
+                reason, detail = "solver", message or "step size too small"
+                break
+            upto = int(np.searchsorted(t, solver.t, side="right"))
+            if upto > filled:
+                block = solver.dense_output()(t[filled:upto]).T
+                bad = ~np.all(np.abs(block) <= bound, axis=1)
+                if bad.any():
+                    first = int(np.argmax(bad))
+                    out[filled:filled + first] = block[:first]
+                    filled += first
+                    reason = "bound" if np.all(np.isfinite(block[first])) else "nonfinite"
+                    break
+                out[filled:upto] = block
+                filled = upto
+            if not np.all(np.abs(solver.y) <= bound):
+                reason = "bound" if np.all(np.isfinite(solver.y)) else "nonfinite"
+    if reason is not None and filled == t.size:  # the last step went wrong after the last grid sample
+        reason = None
+    t_stop = float(t[filled]) if reason else None
+    return t[:filled], _trimmed(out, filled), reason, t_stop, detail, float("nan")
 
 
-def simulate_loop(loop: ClosedLoop, reference="step", x0=None, xm0=None, theta0=None, t_final=20.0, dt=0.002,
-                  solver="rk4", bound=DEFAULT_BOUND, raise_on_divergence=False, ref_amplitude=1.0,
-                  ref_frequency=0.2) -> SimulationResult:
-    """Simulate ``loop`` from ``z(0) = [x0, xm0, theta0]`` under the command ``reference``.
+def status_of(reason) -> int:
+    """The ``status`` code of a stop reason (``None`` is success)."""
+    return {None: STATUS_SUCCESS, "nonfinite": STATUS_DIVERGED, "bound": STATUS_DIVERGED,
+            "step": STATUS_STEP_TOO_LARGE}.get(reason, STATUS_FAILED)
+
+
+def _stop_message(spec, reason, t_stop, detail, h_rho):
+    where = f"at t = {t_stop:.3f} s" if t_stop is not None else ""
+    mismatch = "; implemented sign opposite to sgn b_p" if spec.sign_mismatch else ""
+    suggestion = _dt_suggestion(spec, h_rho)
+    if reason == "nonfinite":
+        return f"Simulation diverged {where}: the state became non-finite{mismatch}."
+    if reason == "bound":
+        return f"Simulation diverged {where}: a state left the bound |z| <= {spec.bound:g}{mismatch}."
+    if reason == "step":
+        return (f"Simulation stopped {where}: step too large for these gains (h rho = {h_rho:.3g}); the loop itself "
+                f"is stable with this sign (V(t) <= V(0)), the RK4 step is not: {suggestion}.")
+    if reason == "solver":
+        return f"Simulation stopped {where}: the adaptive integrator failed ({detail}){mismatch}."
+    if reason == "budget":
+        return (f"Simulation stopped {where}: RK45 used its budget of {RK45_MAX_STEPS:,} steps (the loop is too fast "
+                f"or too stiff for this horizon){mismatch}.")
+    return f"The run reached t_final = {spec.t_final:g} s."
+
+
+def _dt_suggestion(spec, h_rho) -> str:
+    if np.isfinite(h_rho) and h_rho > 0:
+        return f"try dt <= {spec.h * H_RHO_LIMIT / h_rho:.2g} or solver='rk45'"
+    return "try a smaller dt or solver='rk45'"
+
+
+def simulate_loop(loop: ClosedLoop, raise_on_divergence: bool = False) -> SimulationResult:
+    """Simulate ``loop`` with the settings of ``loop.spec`` (initial state, horizon, solver, command, bound).
 
     Parameters
     ----------
     loop : ClosedLoop
-        Plant, model and controller.
-    reference : str or callable
-        ``'step'``, ``'sine'``, ``'square'``, ``'multisine'`` (scaled by
-        ``ref_amplitude``, at ``ref_frequency`` Hz) or a vectorised ``r(t)``.
-    x0, xm0, theta0 : array_like, optional
-        Initial plant state (lesson: ``(0.7, -0.4)``), model state and
-        estimate (both zero by default).
-    t_final, dt : float
-        Horizon and step, s. RK45 chooses its own steps and reports the
-        solution on the same grid.
-    solver : {'rk4', 'rk45'}
-    bound : float
-        The run stops when a component of ``z`` exceeds it in magnitude.
     raise_on_divergence : bool
-        Raise :class:`~mrac_lesson.errors.DivergenceError` (holding the result)
-        instead of returning a result with ``status = 1``.
+        Raise :class:`~mrac_lesson.errors.DivergenceError` (holding the
+        result) instead of returning a result whose ``status`` is not 0.
 
     Returns
     -------
     SimulationResult
     """
-    if solver not in SOLVERS:
-        raise MRACInputError("solver", f"must be one of {', '.join(SOLVERS)}, got {solver!r}")
-    bound = as_bound(bound)
-    t, h = time_grid(t_final, dt)
-    reference = make_reference(reference, ref_amplitude, ref_frequency)
-    z0 = loop.initial_state(x0, xm0, theta0)
-    if solver == "rk4":
-        times, z, r, reason, t_stop, solver_message = _run_rk4(loop, z0, reference, t, h, bound)
+    if not isinstance(loop, ClosedLoop):
+        raise MRACInputError("loop", "must be a ClosedLoop (ClosedLoop.from_spec(...))")
+    spec = loop.spec
+    command = spec.command()
+    t = spec.time_grid()
+    run = _run_rk4 if spec.solver == "rk4" else _run_rk45
+    times, z, reason, t_stop, detail, h_rho = run(loop, spec, command, t)
+    r = sample_reference(command, times)
+    if reason is None and h_rho > H_RHO_LIMIT:
+        message = (f"The run reached t_final = {spec.t_final:g} s, but the step is too large for these gains "
+                   f"(h rho = {h_rho:.3g} > {H_RHO_LIMIT}): the numbers are not trustworthy; "
+                   f"{_dt_suggestion(spec, h_rho)}.")
+        reason = "step"
     else:
-        times, z, r, reason, t_stop, solver_message = _run_rk45(loop, z0, reference, t, bound)
-    if reason is None:
-        status, message = STATUS_SUCCESS, f"The run reached t_final = {t[-1]:g} s."
-    else:
-        status = STATUS_FAILED if reason == "solver" and not loop.sign_mismatch else STATUS_DIVERGED
-        message = _stop_message(loop, t_stop, reason, bound, solver_message)
-    result = SimulationResult(times, z, r, loop, solver, h, float(t[-1]), status, message, t_stop, reason)
+        message = _stop_message(spec, reason, t_stop, detail, h_rho)
+    status = status_of(reason)
+    result = SimulationResult(times, z, r, loop, status, message, t_stop, reason, h_rho)
     if raise_on_divergence and not result.success:
         raise DivergenceError(result)
     return result
 
 
-def simulate(plant_a=(1.0, 1.2), model_a=(4.0, 4.0), bm=4.0, bp=2.0, sign=1.0, gamma=None, Q=None, x0=None,
-             t_final=20.0, dt=0.002, solver="rk4", reference="step", **options) -> SimulationResult:
-    """Simulate the sign-corrected MRAC loop; the defaults are the lesson's example (section 7).
+_RAISE = inspect.Parameter("raise_on_divergence", inspect.Parameter.KEYWORD_ONLY, default=False)
+
+
+@with_spec_signature(extra=[_RAISE])
+def simulate(spec: LoopSpec | None = None, *, raise_on_divergence: bool = False, **changes) -> SimulationResult:
+    """Simulate the sign-corrected MRAC loop; the defaults are the lesson's example (``05_second_order_example``).
 
     Plant ``x_dot = A_p x + b_p b0 u`` with ``A_p`` the companion matrix of
-    ``plant_a`` (last row ``[-a_1, ..., -a_n]``), model ``x_m_dot = A_m x_m +
-    b_m b0 r`` from ``model_a``, law ``theta_hat_dot = -sign Gamma omega
-    e^T P b0`` with ``A_m^T P + P A_m = -Q``.
+    ``a_p`` (last row ``[-a_1, ..., -a_n]``), model ``x_m_dot = A_m x_m +
+    b_m b0 r`` from ``a_m``, law ``u = theta_hat^T omega``,
+    ``theta_hat_dot = -s_b Gamma omega e^T P b0`` with ``A_m^T P + P A_m = -Q``.
 
     Parameters
     ----------
-    plant_a, model_a : sequence of float
-        Companion coefficients; lesson: ``(1, 1.2)`` and ``(4, 4)``.
-    bm, bp : float
-        Model gain (4) and plant gain (2, nonzero; only the plant uses it).
-    sign : {+1, -1}
-        Implemented sign ``s_hat``; ``-1`` on ``bp > 0`` is the wrong-sign experiment.
-    gamma : sequence or matrix, optional
-        Adaptation gain; default ``diag(8, ..., 8, 5)`` (lesson: ``diag(8, 8, 5)``).
-    Q : matrix, optional
-        Lyapunov weight, default identity.
-    x0 : sequence, optional
-        Plant initial state, default ``(0.7, -0.4)`` (zero-padded for other orders).
-    t_final, dt : float
-        20 s and 0.002 s.
-    solver : {'rk4', 'rk45'}
-    reference : {'step', 'sine', 'square', 'multisine'} or callable
-        Default the unit step.
-    **options
-        ``xm0``, ``theta0``, ``bound``, ``raise_on_divergence``,
-        ``ref_amplitude``, ``ref_frequency``: see :func:`simulate_loop`.
+    spec : LoopSpec, optional
+        The settings to start from (default :data:`~mrac_lesson.spec.LESSON_EXAMPLE`).
+    raise_on_divergence : bool
+        Raise :class:`~mrac_lesson.errors.DivergenceError` instead of returning a result that did not succeed.
+    **changes
+        Any setting of :class:`~mrac_lesson.spec.LoopSpec`: ``a_p, b_p, a_m, b_m, sign_b, Gamma, Q, x0,
+        xm0, theta0, t_final, dt, solver, reference, ref_amplitude, ref_frequency, bound``. An unknown
+        keyword is an :class:`~mrac_lesson.errors.MRACInputError` naming it.
 
     Returns
     -------
     SimulationResult
-        With ``t, x, xm, e, theta, u`` as arrays (one row per sample) and the diagnostics.
+        With ``t, x, xm, e, theta, u`` as arrays (one row per sample), the diagnostics, ``status`` and ``message``.
 
     Examples
     --------
     >>> res = simulate()
     >>> f"{res.final_error_norm:.6e}"
     '3.254382e-06'
+    >>> simulate(sign_b=-1).message
+    'Simulation diverged at t = 1.436 s: a state left the bound |z| <= 1e+10; implemented sign opposite to sgn b_p.'
     """
-    allowed = {"xm0", "theta0", "bound", "raise_on_divergence", "ref_amplitude", "ref_frequency"}
-    unknown = set(options) - allowed
-    if unknown:
-        raise MRACInputError(sorted(unknown)[0], "is not a keyword of simulate()")
-    loop = ClosedLoop.from_coefficients(plant_a, bp, model_a, bm, sign, gamma, Q)
-    return simulate_loop(loop, reference, x0=x0, t_final=t_final, dt=dt, solver=solver, **options)
+    return simulate_loop(ClosedLoop(spec_from(spec, changes)), raise_on_divergence=raise_on_divergence)

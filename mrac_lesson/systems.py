@@ -1,4 +1,4 @@
-"""Plants, reference models and the high-frequency gain (lesson sections 2, 3 and 7).
+"""Plants, reference models and the high-frequency gain (taught in ``01_high_frequency_gain`` and ``02``).
 
 Coefficients follow the lesson's Problem 1: the last row of the companion
 matrix is ``[-a_1, ..., -a_n]``, so ``a = (1, 1.2)`` is the example plant
@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import MRACInputError
-from .validation import as_finite_scalar, as_finite_vector
+from .validation import as_finite_scalar, as_finite_vector, as_gain, as_order
 
 __all__ = [
     "companion_matrix",
@@ -30,7 +30,7 @@ __all__ = [
 def companion_matrix(a, parameter: str = "a") -> np.ndarray:
     """Controllable canonical matrix whose last row is ``[-a_1, ..., -a_n]``.
 
-    This is the ``A_p`` (or ``A_m``) of lesson sections 2-3 and Problem 1.
+    This is the ``A_p`` (or ``A_m``) of ``02_canonical_mrac_model`` and Problem 1.
     """
     coeffs = as_finite_vector(a, parameter)
     n = coeffs.size
@@ -41,7 +41,8 @@ def companion_matrix(a, parameter: str = "a") -> np.ndarray:
 
 
 def input_vector(n: int) -> np.ndarray:
-    """The input direction ``b0 = [0 ... 0 1]^T`` of lesson section 2."""
+    """The input direction ``b0 = [0 ... 0 1]^T`` (``02_canonical_mrac_model``)."""
+    n = as_order(n)
     b0 = np.zeros(n)
     b0[-1] = 1.0
     return b0
@@ -70,7 +71,7 @@ def relative_degree(num, den) -> int:
 
 
 def high_frequency_gain(num, den) -> float:
-    """High-frequency gain ``k_p = lim_{s->inf} s^rho G_p(s)`` (lesson section 2).
+    """High-frequency gain ``k_p = lim_{s->inf} s^rho G_p(s)`` (``01_high_frequency_gain``).
 
     For ``G_p = N_p/D_p`` with relative degree ``rho`` this is the ratio of the
     leading coefficients of ``N_p`` and ``D_p``; its sign is the control
@@ -82,7 +83,13 @@ def high_frequency_gain(num, den) -> float:
     1.5
     """
     relative_degree(num, den)  # rejects improper or zero polynomials
-    return float(_trimmed(num, "num")[0] / _trimmed(den, "den")[0])
+    lead_n, lead_d = _trimmed(num, "num")[0], _trimmed(den, "den")[0]
+    with np.errstate(all="ignore"):
+        k_p = float(lead_n / lead_d)
+    if k_p == 0.0 or not np.isfinite(k_p):
+        raise MRACInputError("num", f"k_p = {lead_n:g} / {lead_d:g} is outside the float range (sign "
+                                    f"{np.sign(lead_n) * np.sign(lead_d):+.0f}): rescale the polynomials")
+    return k_p
 
 
 def canonical_realization(num, den):
@@ -90,8 +97,8 @@ def canonical_realization(num, den):
 
     Returns ``(a, b)`` such that ``x_dot = A x + b b0 u`` with
     ``A = companion_matrix(a)`` and output ``x_1`` realises ``G_p``.
-    ``b`` equals the high-frequency gain ``k_p`` (lesson section 2: the
-    canonical-form ``b_p`` plays the role of ``k_p``).
+    ``b`` equals the high-frequency gain ``k_p``: for an all-pole plant with
+    output ``x_1`` the canonical-form ``b_p`` is ``k_p`` (``01_high_frequency_gain``).
     """
     n_poly = _trimmed(num, "num")
     d_poly = _trimmed(den, "den")
@@ -106,7 +113,7 @@ def canonical_realization(num, den):
 
 @dataclass(frozen=True)
 class SignDefiniteSet:
-    """Admissible gain set ``[b_lo, b_hi]`` of one strict sign (lesson section 2).
+    """Admissible gain set ``[b_lo, b_hi]`` of one strict sign (``00_index``, ``01_high_frequency_gain``).
 
     ``B+ = [b_lo, b_hi]`` with ``0 < b_lo <= b_hi`` or ``B- = [b_lo, b_hi]``
     with ``b_lo <= b_hi < 0``. A set that contains zero leaves the control
@@ -136,64 +143,60 @@ class SignDefiniteSet:
         return 1.0 if self.b_lo > 0 else -1.0
 
     def __contains__(self, b) -> bool:
-        return self.b_lo <= float(b) <= self.b_hi
+        """``b in B``: False for anything that is not one real number."""
+        try:
+            value = as_finite_scalar(b, "b")
+        except MRACInputError:
+            return False
+        return self.b_lo <= value <= self.b_hi
 
 
 @dataclass(frozen=True)
 class CanonicalPlant:
-    """Plant ``x_dot = A_p x + b_p b0 u`` in controllable canonical form (eq. of section 3).
+    """Plant ``x_dot = A_p x + b_p b0 u`` in controllable canonical form (``02_canonical_mrac_model``).
 
     Parameters
     ----------
-    a : sequence of float
+    a_p : sequence of float
         ``(a_1, ..., a_n)``; the last row of ``A_p`` is ``[-a_1, ..., -a_n]``.
     b_p : float
         Input gain, nonzero. The controller never reads its magnitude.
     """
 
-    a: np.ndarray
+    a_p: tuple
     b_p: float
-    A_p: np.ndarray = field(init=False, repr=False)
+    A_p: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        object.__setattr__(self, "a", as_finite_vector(self.a, "plant_a"))
-        b_p = as_finite_scalar(self.b_p, "bp")
-        if b_p == 0.0:
-            raise MRACInputError("bp", "must be nonzero (b_p = 0 leaves the plant uncontrollable)")
-        object.__setattr__(self, "b_p", b_p)
-        object.__setattr__(self, "A_p", companion_matrix(self.a, "plant_a"))
+        object.__setattr__(self, "a_p", tuple(as_finite_vector(self.a_p, "a_p").tolist()))
+        object.__setattr__(self, "b_p", as_gain(self.b_p, "b_p"))
+        object.__setattr__(self, "A_p", companion_matrix(self.a_p, "a_p"))
 
     @property
     def order(self) -> int:
-        return self.a.size
+        return len(self.a_p)
 
     @property
-    def sign_b(self) -> float:
-        """True control direction ``s_b = sgn(b_p)``."""
-        return float(np.sign(self.b_p))
+    def sgn_b_p(self) -> float:
+        """The plant's true control direction ``sgn(b_p)`` (what the law's ``sign_b`` must equal)."""
+        return 1.0 if self.b_p > 0 else -1.0
 
 
 @dataclass(frozen=True)
 class ReferenceModel:
-    """Reference model ``x_m_dot = A_m x_m + b_m b0 r`` (lesson section 3); ``A_m`` must be Hurwitz."""
+    """Reference model ``x_m_dot = A_m x_m + b_m b0 r`` (``02_canonical_mrac_model``); ``A_m`` must be Hurwitz."""
 
-    a_m: np.ndarray
+    a_m: tuple
     b_m: float
-    A_m: np.ndarray = field(init=False, repr=False)
+    A_m: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        from .design import is_hurwitz
+        from .design import require_hurwitz
 
-        object.__setattr__(self, "a_m", as_finite_vector(self.a_m, "model_a"))
-        object.__setattr__(self, "b_m", as_finite_scalar(self.b_m, "bm"))
-        A_m = companion_matrix(self.a_m, "model_a")
-        if not is_hurwitz(A_m):
-            eig = np.linalg.eigvals(A_m)
-            raise MRACInputError(
-                "model_a", f"A_m is not Hurwitz (max real part of its eigenvalues is {eig.real.max():.3g})"
-            )
-        object.__setattr__(self, "A_m", A_m)
+        object.__setattr__(self, "a_m", tuple(as_finite_vector(self.a_m, "a_m").tolist()))
+        object.__setattr__(self, "b_m", as_finite_scalar(self.b_m, "b_m"))
+        object.__setattr__(self, "A_m", require_hurwitz(companion_matrix(self.a_m, "a_m"), "a_m"))
 
     @property
     def order(self) -> int:
-        return self.a_m.size
+        return len(self.a_m)

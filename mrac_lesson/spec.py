@@ -1,0 +1,294 @@
+"""The loop's settings, once: :class:`LoopSpec` and the lesson's example :data:`LESSON_EXAMPLE`.
+
+Every entry point (:func:`~mrac_lesson.simulate`, :func:`~mrac_lesson.simulate_batch`,
+the polarity-flip run, the explorer and its reset button, the command line and
+its help) takes its defaults from :data:`LESSON_EXAMPLE` and its keywords from
+the fields of :class:`LoopSpec`, and every rule on those settings is checked
+here, once, when a spec is made. Vary the example with :meth:`LoopSpec.replace`::
+
+    >>> from mrac_lesson import LESSON_EXAMPLE
+    >>> LESSON_EXAMPLE.replace(b_p=0.5).b_p
+    0.5
+
+The equations these settings feed are taught in ``02_canonical_mrac_model``
+(plant, model, matching) and ``03_adaptive_law_and_proof`` (the law and ``P``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import inspect
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import MRACInputError, MRACWarning
+from .design import require_hurwitz
+from .references import REFERENCE_KINDS, as_reference
+from .systems import companion_matrix
+from .validation import (as_bound, as_finite_scalar, as_finite_vector, as_gain, as_positive_scalar, as_sign,
+                         as_spd_matrix, short_repr)
+
+__all__ = ["LoopSpec", "LESSON_EXAMPLE", "SOLVERS", "DEFAULT_BOUND", "MAX_STEPS", "MAX_TRAJECTORY_BYTES",
+           "spec_signature", "with_spec_signature", "spec_from", "check_keywords", "FIELDS"]
+
+SOLVERS = ("rk4", "rk45")
+#: A run stops when a component of z exceeds this magnitude (or turns non-finite).
+DEFAULT_BOUND = 1e10
+#: Most steps one fixed-step run may take.
+MAX_STEPS = 20_000_000
+#: Largest trajectory (the samples and the signals derived from them) a run may allocate.
+MAX_TRAJECTORY_BYTES = 2 * 1024 ** 3
+#: Fewest samples per period of the fastest named command before the command counts as unresolved.
+SAMPLES_PER_PERIOD = 20
+
+
+def _tuple(arr: np.ndarray):
+    return tuple(float(v) for v in arr) if arr.ndim == 1 else tuple(_tuple(row) for row in arr)
+
+
+@dataclass(frozen=True)
+class LoopSpec:
+    """Everything that defines one run of the sign-corrected MRAC loop; the default is the lesson's example.
+
+    Parameters
+    ----------
+    a_p : sequence of float
+        Plant coefficients ``(a_1, ..., a_n)``: the last row of ``A_p`` is ``[-a_1, ..., -a_n]``. Example: ``(1, 1.2)``.
+    b_p : float
+        Plant input gain, nonzero; only the plant uses it, the controller never reads ``|b_p|``. Example: 2.
+    a_m, b_m : sequence of float, float
+        Reference model ``x_m_dot = A_m x_m + b_m b0 r``; ``A_m`` must be Hurwitz. Example: ``(4, 4)``, 4.
+    sign_b : {+1, -1}
+        The sign ``s_b`` the adaptive law implements. The theorem needs ``sign_b = sgn(b_p)``; the
+        opposite is the wrong-sign experiment of ``04_wrong_sign``.
+    Gamma : None, float, (n + 1,) or (n + 1, n + 1)
+        Adaptation gain, symmetric positive definite (a vector is a diagonal). ``None``: ``diag(8, ..., 8, 5)``.
+    Q : None, float, (n,) or (n, n)
+        Weight of ``A_m^T P + P A_m = -Q``. ``None``: the identity.
+    x0, xm0, theta0 : None or sequence of float
+        Initial plant state (``None``: ``(0.7, -0.4)``, zero-padded for other orders), model state
+        (zero) and estimate ``theta_hat(0)`` (zero).
+    t_final, dt : float
+        Horizon and fixed step in s (20 and 0.002). RK45 reports on the same grid.
+    solver : {'rk4', 'rk45'}
+        Fixed-step RK4 (the lesson's programs) or adaptive RK45 (rtol 1e-8, atol 1e-10).
+    reference : {'step', 'sine', 'square', 'multisine'} or callable
+        The command ``r(t)``; a callable may be vectorised or scalar-only.
+    ref_amplitude, ref_frequency : float
+        Amplitude of ``r`` (scales every kind, callables too) and frequency in Hz of the periodic kinds.
+    bound : float
+        A run stops when a component of the state exceeds it in magnitude (``inf``: only on non-finite values).
+    """
+
+    a_p: tuple = (1.0, 1.2)
+    b_p: float = 2.0
+    a_m: tuple = (4.0, 4.0)
+    b_m: float = 4.0
+    sign_b: float = 1.0
+    Gamma: object = None
+    Q: object = None
+    x0: object = None
+    xm0: object = None
+    theta0: object = None
+    t_final: float = 20.0
+    dt: float = 0.002
+    solver: str = "rk4"
+    reference: object = "step"
+    ref_amplitude: float = 1.0
+    ref_frequency: float = 0.2
+    bound: float = DEFAULT_BOUND
+    _steps: int = field(init=False, repr=False, compare=False)
+    _command: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 - frozen dataclass
+        put("a_p", _tuple(as_finite_vector(self.a_p, "a_p")))
+        put("a_m", _tuple(as_finite_vector(self.a_m, "a_m")))
+        n_p, n_m = len(self.a_p), len(self.a_m)
+        if n_p != n_m:
+            # name the one the caller moved away from the example
+            odd = "a_p" if self.a_m == _EXAMPLE_COEFFS["a_m"] and self.a_p != _EXAMPLE_COEFFS["a_p"] else "a_m"
+            raise MRACInputError(odd, f"the plant has order {n_p} (a_p) but the model has order {n_m} (a_m): "
+                                      "they must match")
+        n = n_p
+        require_hurwitz(companion_matrix(self.a_m, "a_m"), "a_m")
+        put("b_p", as_gain(self.b_p, "b_p"))
+        put("b_m", as_finite_scalar(self.b_m, "b_m"))
+        put("sign_b", as_sign(self.sign_b, "sign_b"))
+        for name, size in (("Gamma", n + 1), ("Q", n)):
+            value = getattr(self, name)
+            if value is not None:
+                put(name, _tuple(as_spd_matrix(value, name, size)))
+        bound = as_bound(self.bound)
+        put("bound", bound)
+        for name, size in (("x0", n), ("xm0", n), ("theta0", n + 1)):
+            value = getattr(self, name)
+            if value is not None:
+                vec = as_finite_vector(value, name, size)
+                if np.max(np.abs(vec)) > bound:
+                    raise MRACInputError(name, f"starts outside the bound |z| <= {bound:g} at which a run stops")
+                put(name, _tuple(vec))
+        put("t_final", as_positive_scalar(self.t_final, "t_final"))
+        put("dt", as_positive_scalar(self.dt, "dt"))
+        if self.dt > self.t_final:
+            raise MRACInputError("dt", f"must not exceed t_final = {self.t_final:g}, got {self.dt:g}")
+        steps = int(np.ceil(self.t_final / self.dt - 1e-9))
+        if steps > MAX_STEPS:
+            raise MRACInputError("dt", f"t_final / dt = {self.t_final:g} / {self.dt:g} gives {steps:,} steps, "
+                                       f"more than {MAX_STEPS:,}: use a larger dt or a shorter t_final")
+        size = (steps + 1) * self.bytes_per_sample
+        if size > MAX_TRAJECTORY_BYTES:
+            raise MRACInputError("t_final", f"t_final / dt = {self.t_final:g} / {self.dt:g} = {steps:,} steps would "
+                                            f"need {size / 1024 ** 3:.1f} GiB for the trajectory (limit "
+                                            f"{MAX_TRAJECTORY_BYTES / 1024 ** 3:.0f} GiB): use a larger dt or a "
+                                            "shorter t_final")
+        put("_steps", steps)
+        if self.solver not in SOLVERS:
+            raise MRACInputError("solver", f"must be one of {', '.join(SOLVERS)}, got {short_repr(self.solver)}")
+        if isinstance(self.reference, str) and self.reference not in REFERENCE_KINDS:
+            raise MRACInputError("reference", f"must be one of {', '.join(REFERENCE_KINDS)} or a callable r(t), "
+                                              f"got {short_repr(self.reference)}")
+        put("ref_amplitude", as_finite_scalar(self.ref_amplitude, "ref_amplitude"))
+        put("ref_frequency", as_positive_scalar(self.ref_frequency, "ref_frequency"))
+        command = as_reference(self.reference, self.ref_amplitude, self.ref_frequency)  # a callable: checked here
+        put("_command", command)
+        f_max = command.highest_frequency
+        if f_max and f_max * self.h * SAMPLES_PER_PERIOD > 1.0:
+            warnings.warn(f"parameter 'ref_frequency': the command's fastest component ({f_max:g} Hz) gets only "
+                          f"{1.0 / (f_max * self.h):.1f} samples per period at dt = {self.h:g} s: r(t) is not "
+                          f"resolved (use dt <= {1.0 / (SAMPLES_PER_PERIOD * f_max):.3g} s)", MRACWarning,
+                          stacklevel=_user_stacklevel())
+
+    # derived values ------------------------------------------------------------------------------------------
+    @property
+    def order(self) -> int:
+        """Plant order ``n``; the augmented state ``z = [x, x_m, theta_hat]`` has ``3n + 1`` entries."""
+        return len(self.a_p)
+
+    @property
+    def steps(self) -> int:
+        """Number of fixed steps from 0 to ``t_final``."""
+        return self._steps
+
+    @property
+    def h(self) -> float:
+        """The step actually taken: ``dt`` when it divides ``t_final``, else the largest step below it that does."""
+        return self.t_final / self._steps
+
+    @property
+    def bytes_per_sample(self) -> int:
+        """Memory of one kept sample: the state, its derivative and the signals of the proof (float64)."""
+        n = self.order
+        return 8 * (2 * (3 * n + 1) + (n + 1) + 8)
+
+    def time_grid(self) -> np.ndarray:
+        """Sample times ``0, h, 2h, ..., t_final``."""
+        return np.linspace(0.0, self.t_final, self._steps + 1)
+
+    @property
+    def Gamma_matrix(self) -> np.ndarray:
+        """``Gamma`` as a matrix; the default extends the lesson's ``diag(8, 8, 5)`` as ``diag(8, ..., 8, 5)``."""
+        if self.Gamma is None:
+            return np.diag(np.append(np.full(self.order, 8.0), 5.0))
+        return np.array(self.Gamma)
+
+    @property
+    def Q_matrix(self) -> np.ndarray:
+        """``Q`` as a matrix (default the identity)."""
+        return np.eye(self.order) if self.Q is None else np.array(self.Q)
+
+    def initial_state(self) -> np.ndarray:
+        """``z(0) = [x(0), x_m(0), theta_hat(0)]``; ``x(0)`` defaults to the lesson's ``(0.7, -0.4)``, zero-padded."""
+        n = self.order
+        if self.x0 is None:
+            x0 = np.zeros(n)
+            x0[: min(n, 2)] = (0.7, -0.4)[: min(n, 2)]
+        else:
+            x0 = np.array(self.x0)
+        xm0 = np.zeros(n) if self.xm0 is None else np.array(self.xm0)
+        theta0 = np.zeros(n + 1) if self.theta0 is None else np.array(self.theta0)
+        return np.concatenate([x0, xm0, theta0])
+
+    def command(self):
+        """The validated command ``r(t)`` (a :class:`~mrac_lesson.references.Reference`)."""
+        return self._command
+
+    @property
+    def sign_mismatch(self) -> bool:
+        """True when the implemented sign contradicts ``sgn(b_p)`` (``04_wrong_sign``)."""
+        return self.sign_b != (1.0 if self.b_p > 0 else -1.0)
+
+    # variation -------------------------------------------------------------------------------------------------
+    def replace(self, **changes) -> "LoopSpec":
+        """A copy with some settings changed; an unknown keyword is an ``MRACInputError`` naming it."""
+        check_keywords(changes)
+        return dataclasses.replace(self, **changes) if changes else self
+
+    def changes(self) -> dict:
+        """The settings that differ from :data:`LESSON_EXAMPLE` (for messages and the command line)."""
+        return {name: getattr(self, name) for name in FIELDS if getattr(self, name) != getattr(LESSON_EXAMPLE, name)}
+
+
+FIELDS = tuple(f.name for f in dataclasses.fields(LoopSpec) if f.init)
+_EXAMPLE_COEFFS = {"a_p": (1.0, 1.2), "a_m": (4.0, 4.0)}
+
+
+def _user_stacklevel() -> int:
+    """Stack level of the first frame outside this package (so a warning points at the reader's line)."""
+    frame, level = inspect.currentframe(), 1
+    package = __name__.rsplit(".", 1)[0]
+    while frame is not None:
+        module = frame.f_globals.get("__name__", "")
+        if level > 1 and not module.startswith(package) and not module.startswith("dataclasses"):
+            return level - 1
+        frame, level = frame.f_back, level + 1
+    return 2
+
+
+def check_keywords(changes, allowed=FIELDS, entry: str = "LoopSpec") -> None:
+    """Refuse a keyword that is not a setting, with the same message from every entry point."""
+    for name in changes:
+        if name not in allowed:
+            key = lambda text: str(text).lower().replace("_", "").replace("-", "")  # noqa: E731
+            close = [f for f in allowed if key(f) == key(name)] or difflib.get_close_matches(str(name), allowed, 1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise MRACInputError(str(name), f"is not a setting of {entry}{hint}; the settings are "
+                                            f"{', '.join(allowed)}")
+
+
+def spec_from(spec=None, changes=None) -> LoopSpec:
+    """``spec`` (default :data:`LESSON_EXAMPLE`) with ``changes`` applied: the common start of every entry point."""
+    if spec is None:
+        spec = LESSON_EXAMPLE
+    elif not isinstance(spec, LoopSpec):
+        raise MRACInputError("spec", f"must be a LoopSpec (for instance LESSON_EXAMPLE.replace(...)), "
+                                     f"got {short_repr(spec)}")
+    return spec.replace(**(changes or {}))
+
+
+def spec_signature(extra=(), exclude=()) -> inspect.Signature:
+    """A signature ``(spec=None, *, <extra>, a_p=..., b_p=..., ...)`` with the example's values as defaults."""
+    params = [inspect.Parameter("spec", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None)]
+    params += list(extra)
+    params += [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=getattr(LESSON_EXAMPLE, name))
+               for name in FIELDS if name not in exclude]
+    return inspect.Signature(params)
+
+
+def with_spec_signature(extra=(), exclude=()):
+    """Give a ``(spec=None, **changes)`` entry point the explicit signature of :func:`spec_signature`.
+
+    ``help()`` and Jupyter's ``?`` then show every setting with the example's value.
+    """
+    def decorate(function):
+        function.__signature__ = spec_signature(extra, exclude)
+        return function
+    return decorate
+
+
+#: The lesson's second-order example: plant (1, 1.2) with b_p = 2, model (4, 4) with b_m = 4, s_b = +1,
+#: Gamma = diag(8, 8, 5), Q = I, x(0) = (0.7, -0.4), a unit step, RK4 with dt = 0.002 s for 20 s.
+LESSON_EXAMPLE = LoopSpec()

@@ -1,0 +1,67 @@
+"""The suite's exercises: enough of them, each with a checker, a hidden solution and typical wrong answers rejected.
+
+The worked solutions themselves are asserted inside the notebooks (nbval runs them); here every checker
+is fed the typical wrong answers its exercise lists, and every exercise is found in its notebook with an
+answer cell and a hidden solution cell that call the same checker.
+"""
+
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from mrac_lesson import exercises
+
+NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+CONTENT = ["01", "02", "03", "04", "05", "06", "07"]
+ALL = exercises.exercises()
+
+
+def notebook_of(exercise):
+    matches = sorted(NOTEBOOKS.glob(f"{exercise.notebook}.ipynb"))
+    assert matches, f"exercise {exercise.name!r} names notebook {exercise.notebook!r}, which does not exist"
+    return nbformat.read(matches[0], as_version=4)
+
+
+def test_enough_exercises_in_every_content_notebook():
+    counts = {prefix: len(exercises.exercises(prefix)) for prefix in CONTENT}
+    assert all(count >= 3 for count in counts.values()), f"each content notebook needs 3 or more exercises: {counts}"
+    assert len(ALL) >= 25, f"the suite needs 25 or more exercises, has {len(ALL)}"
+    levels = {e.level for e in ALL}
+    assert {"recall", "apply", "transfer"} <= levels, f"exercises should range from recall to transfer: {levels}"
+
+
+@pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
+def test_checker_rejects_every_typical_wrong_answer(exercise):
+    assert len(exercise.wrong_answers) >= 2
+    for wrong in exercise.wrong_answers:
+        verdict = exercises.check(exercise.name, wrong)
+        assert verdict.correct is False, f"{exercise.name}: accepted the wrong answer {wrong!r}"
+        assert verdict.message and "Traceback" not in verdict.message
+
+
+@pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
+def test_unanswered_and_unreadable_answers_get_words_not_tracebacks(exercise):
+    assert exercises.check(exercise.name, ...).correct is None
+    verdict = exercises.check(exercise.name, "not an answer")
+    assert verdict.correct is False and verdict.message
+
+
+@pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
+def test_exercise_has_an_answer_cell_and_a_hidden_solution_in_its_notebook(exercise):
+    nb = notebook_of(exercise)
+    call = f'check("{exercise.name}"'
+    answers = [c for c in nb.cells if c.cell_type == "code" and "exercise" in c.metadata.get("tags", [])
+               and call in c.source]
+    solutions = [c for c in nb.cells if c.cell_type == "code" and "solution" in c.metadata.get("tags", [])
+                 and call in c.source]
+    assert answers, f"{exercise.notebook} has no answer cell (tag 'exercise') calling {call})"
+    assert solutions, f"{exercise.notebook} has no solution cell (tag 'solution') calling {call})"
+    for cell in solutions:
+        assert cell.metadata.get("jupyter", {}).get("source_hidden") is True, "the solution is hidden until opened"
+        assert "assert" in cell.source, "the solution cell asserts that the checker accepts it"
+
+
+def test_unknown_exercise_is_named_not_raised():
+    verdict = exercises.check("no_such_exercise", 1)
+    assert verdict.correct is False and "no exercise called" in verdict.message
