@@ -1,14 +1,19 @@
-"""Speed figures of mrac_lesson, measured in one process (ratios) plus two subprocesses (compile cost).
+"""Speed figures of mrac_lesson, measured in one process (ratios) plus fresh subprocesses (compile cost).
 
 Run from the repository root:
 
     python benchmarks/bench.py
 
-It prints the per-run time of a per-step numpy RK4 (``numpy_baseline.py``),
-of the compiled RK4 loop alone and of a whole ``mrac_lesson.simulate()``
-call (validation, design, loop and diagnostics), their ratios, the time of a
-1,000-run sweep, the explorer's update time, and the first-call cost with an
-empty and with a filled numba cache.
+The baseline is :func:`mrac_lesson.plain_loop.plain_mrac_rk4` on the lesson's example: the whole algorithm
+in plain numpy, one right-hand-side call per RK4 stage, a Python loop over the 10,000 steps (the tests
+check that it computes the core's trajectory to 1e-12). Against it, in the same process: the compiled RK4
+loop alone (``dynamics.rk4_run``), a whole ``mrac_lesson.simulate()`` call (settings, design, loop,
+diagnostics), sweeps of 1,000 and 10,000 runs, and the explorer's update during a slider drag. Then the
+cost of the first use in a new process, for ``simulate()`` and for ``simulate_batch`` separately, with an
+empty numba cache (``NUMBA_CACHE_DIR`` set to a new temporary folder: compile) and with that cache filled.
+
+It prints a markdown table to paste into the README. Timings are medians; on a shared machine they are
+inflated while other work runs, the ratios (measured side by side) much less.
 """
 
 from __future__ import annotations
@@ -19,17 +24,22 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
 import mrac_lesson
-from mrac_lesson.dynamics import rk4_integrate
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from numpy_baseline import baseline_simulate  # noqa: E402
+from mrac_lesson import LESSON_EXAMPLE
+from mrac_lesson.dynamics import rk4_run
+from mrac_lesson.plain_loop import plain_mrac_rk4
+from mrac_lesson.references import sample_reference
 
 LESSON_CPP_MS = 0.6  # the lesson's C++ RK4 loop on this kind of machine (its README)
+
+#: What a fresh process does for each first-use figure.
+FIRST_USE = {
+    "simulate": "mrac_lesson.simulate()",
+    "simulate_batch": "mrac_lesson.simulate_batch(b_p=[1.0, 2.0], progress=False)",
+}
 
 
 def median_time(fn, repeat):
@@ -42,60 +52,94 @@ def median_time(fn, repeat):
     return statistics.median(samples)
 
 
-def first_call_seconds(cache_dir):
-    code = ("import time; t0 = time.perf_counter(); import mrac_lesson; mrac_lesson.simulate(); "
-            "mrac_lesson.simulate(solver='rk45'); mrac_lesson.simulate_batch(bp=[1.0, 2.0]); "
-            "print(time.perf_counter() - t0)")
+def first_use_seconds(call, cache_dir):
+    """Seconds from ``import mrac_lesson`` to the end of ``call`` in a new process using ``cache_dir``."""
+    code = ("import time; t0 = time.perf_counter(); import mrac_lesson; "
+            f"{call}; print(time.perf_counter() - t0)")
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    return float(out.stdout.strip())
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def time_text(seconds):
+    if seconds >= 1.0:
+        return f"{seconds:.2f} s"
+    if seconds >= 0.01:
+        return f"{seconds * 1e3:.0f} ms"
+    return f"{seconds * 1e3:.2f} ms"
 
 
 def main():
-    loop = mrac_lesson.ClosedLoop.from_coefficients()
-    params = loop.params
-    z0 = loop.initial_state()
-    r_grid = np.ones(20001)
-    out = np.empty((10001, z0.size))
-    A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b = params
+    spec = LESSON_EXAMPLE
+    loop = mrac_lesson.ClosedLoop(spec)
+    z0 = spec.initial_state()
+    steps, h = spec.steps, spec.h
+    r_grid = sample_reference(spec.command(), np.linspace(0.0, spec.t_final, 2 * steps + 1))
+    out = np.empty((steps + 1, z0.size))
+    step = spec.command()
 
-    t_numpy = median_time(lambda: baseline_simulate(A_p, b_p, A_m, b_m, Pb0, np.diag(Gamma), sign_b, z0), 5)
-    t_loop = median_time(lambda: rk4_integrate(z0, r_grid, 0.002, params, 1e10, out), 200)
+    def baseline():
+        return plain_mrac_rk4(spec.a_p, spec.b_p, spec.a_m, spec.b_m, spec.sign_b, spec.Gamma_matrix, loop.P,
+                              z0[:spec.order], step.at, t_final=spec.t_final, dt=spec.dt)
+
+    # the baseline and the compiled loop compute the same trajectory (tests/test_oracle.py checks it to 1e-12)
+    rk4_run(z0, r_grid, 1.0, h, steps, loop.params, spec.bound, out)
+    assert np.max(np.abs(baseline()[1] - out)) < 1e-12
+
+    t_numpy = median_time(baseline, 5)
+    t_loop = median_time(lambda: rk4_run(z0, r_grid, 1.0, h, steps, loop.params, spec.bound, out), 200)
     t_sim = median_time(mrac_lesson.simulate, 50)
-    t_batch = median_time(lambda: mrac_lesson.simulate_batch(bp=np.linspace(0.5, 4.0, 1000)), 5)
+    sweeps = {}
+    for runs, repeat in ((1000, 5), (10_000, 3)):
+        b_p = np.linspace(0.5, 4.0, runs)
+        sweeps[runs] = median_time(lambda: mrac_lesson.simulate_batch(b_p=b_p, progress=False), repeat)
 
     rows = [
-        ("per-step numpy RK4 (baseline), one run", f"{t_numpy * 1e3:9.1f} ms", "1x"),
-        ("compiled RK4 loop, one run", f"{t_loop * 1e3:9.3f} ms", f"{t_numpy / t_loop:.0f}x"),
-        ("mrac_lesson.simulate(), whole call", f"{t_sim * 1e3:9.3f} ms", f"{t_numpy / t_sim:.0f}x"),
-        ("simulate_batch, 1,000 runs", f"{t_batch:9.3f} s", f"{1000 * t_numpy / t_batch:.0f}x"),
-        ("compiled loop vs the lesson's C++ (0.6 ms)", f"{t_loop * 1e3 / LESSON_CPP_MS:9.2f} x C++", ""),
+        ("per-step numpy RK4 of the example (`mrac_lesson.plain_loop.plain_mrac_rk4`)", time_text(t_numpy), "1x"),
+        (f"compiled RK4 loop alone (`dynamics.rk4_run`, {steps:,} steps)", time_text(t_loop),
+         f"{t_numpy / t_loop:.0f}x"),
+        ("`mrac_lesson.simulate()`, whole call (settings, design, loop, diagnostics)", time_text(t_sim),
+         f"{t_numpy / t_sim:.0f}x"),
     ]
+    for runs, seconds in sweeps.items():
+        rows.append((f"`simulate_batch`, {runs:,} runs of the example ({runs / seconds:,.0f} runs/s)",
+                     time_text(seconds), f"{runs * t_numpy / seconds:.0f}x per run"))
+    rows.append((f"compiled loop against the lesson's C++ loop ({LESSON_CPP_MS} ms)",
+                 f"{t_loop * 1e3 / LESSON_CPP_MS:.1f}x the C++ time", ""))
+
     from mrac_lesson.explorer import Explorer
 
     # A slider drag, one slider step at a time: Gamma scale from 0.1 to 10, then b_p from 0.5 to 4.
     explorer = Explorer()
     drag = [("gamma_scale", float(v)) for v in 10.0 ** np.arange(-1.0, 1.0001, 0.05)]
-    drag += [("bp", float(v)) for v in np.round(np.arange(0.5, 4.0001, 0.1), 1)]
+    drag += [("b_p", float(v)) for v in np.round(np.arange(0.5, 4.0001, 0.1), 1)]
     updates = []
     for name, value in drag:
+        before = explorer.updates
         t0 = time.perf_counter()
         explorer.controls[name].value = value
         updates.append(time.perf_counter() - t0)
-    rows.append((f"explorer update, median of a {len(drag)}-step slider drag",
-                 f"{statistics.median(updates) * 1e3:9.1f} ms", ""))
-    rows.append(("explorer update, slowest (full redraw of axes and ticks)", f"{max(updates) * 1e3:9.1f} ms", ""))
+        assert explorer.updates == before + 1 and explorer.last_error is None
+    rows.append((f"explorer update (simulate + redraw), median of a {len(drag)}-step slider drag",
+                 time_text(statistics.median(updates)), ""))
+    rows.append(("explorer update, slowest (when axis limits change and ticks are redrawn)",
+                 time_text(max(updates)), ""))
 
-    with tempfile.TemporaryDirectory() as cache:
-        cold = first_call_seconds(cache)
-        warm = first_call_seconds(cache)
-    rows.append(("first use in a new process, empty numba cache", f"{cold:9.2f} s", ""))
-    rows.append(("first use in a new process, cache filled", f"{warm:9.2f} s", ""))
+    for what, call in FIRST_USE.items():
+        with tempfile.TemporaryDirectory() as cache:
+            cold = first_use_seconds(call, cache)
+            warm = first_use_seconds(call, cache)
+        rows.append((f"first use of `{what}` in a new process, empty numba cache (compile)", time_text(cold), ""))
+        rows.append((f"first use of `{what}` in a new process, cache filled", time_text(warm), ""))
 
-    width = max(len(r[0]) for r in rows)
-    print(f"mrac_lesson benchmark ({os.cpu_count()} cores, Python {sys.version.split()[0]}, numpy {np.__version__})")
+    load = f", load average {os.getloadavg()[0]:.1f} at the end" if hasattr(os, "getloadavg") else ""
+    print(f"mrac_lesson benchmark: {os.cpu_count()} cores, Python {sys.version.split()[0]}, "
+          f"numpy {np.__version__}{load}")
+    print()
+    print("| what | time | ratio |")
+    print("|---|---|---|")
     for name, value, ratio in rows:
-        print(f"  {name:<{width}}  {value:>16}  {ratio}")
+        print(f"| {name} | {value} | {ratio} |")
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ from .systems import (CanonicalPlant, ReferenceModel, SignDefiniteSet, canonical
 
 __version__ = "0.1.0"
 
-_SUBMODULES = {"explorer", "monitoring", "plotting", "exercises"}
+_SUBMODULES = {"explorer", "monitoring", "plotting", "exercises", "diagram", "plain_loop"}
 
 
 def __getattr__(name):

@@ -29,8 +29,9 @@ from .closed_loop import ClosedLoop
 from .design import matching_parameters
 from .dynamics import BATCH_STATS, STOP_OK, BatchParams, announce_compile, rk4_batch
 from .errors import MRACInputError
-from .references import sample_reference
-from .simulation import H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, status_of, stop_reason
+from .references import as_reference, sample_reference
+from .simulation import (H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, finite_bound, status_of,
+                         stop_reason)
 from .spec import FIELDS, LoopSpec, check_keywords, spec_from
 from .systems import companion_matrix
 from .validation import as_finite_scalar, as_finite_vector, as_gain, as_sign, as_spd_matrix, short_repr
@@ -53,7 +54,7 @@ class BatchResult(ArrayValue):
     spec : LoopSpec
         The shared settings.
     columns : dict
-        The swept settings as given, one entry per run (read-only arrays).
+        The swept settings, one checked value per run (read-only arrays; ``Gamma`` as full matrices).
     b_p, sign_b, ref_amplitude : (N,) ndarray
         Plant gain, implemented sign and command amplitude of every run.
     Gamma : (N, n + 1, n + 1) ndarray
@@ -87,9 +88,6 @@ class BatchResult(ArrayValue):
     peak_u: np.ndarray
     h_rho: np.ndarray
     theta_star: np.ndarray
-
-    def __hash__(self):
-        return hash((self.spec, tuple(sorted(self.columns)), self.z_final.tobytes()))
 
     @property
     def runs(self) -> int:
@@ -126,11 +124,11 @@ def _plain(value):
 
 
 def _column(name, values, runs, check):
-    """The per-run values of one swept setting, each passed through ``check``."""
-    if isinstance(values, (str, bytes)) or np.ndim(values) == 0 and not isinstance(values, (list, tuple)):
+    """The per-run values of one swept setting, each passed through ``check`` (ragged items are fine here)."""
+    if not isinstance(values, (list, tuple, np.ndarray)) or isinstance(values, np.ndarray) and values.ndim == 0:
         raise MRACInputError(name, f"a sweep takes one value per run (a list or an array), got "
                                    f"{short_repr(values)}; set a value shared by every run in spec= instead")
-    items = list(values) if not isinstance(values, np.ndarray) else list(values)
+    items = list(values)
     if len(items) != runs:
         raise MRACInputError(name, f"has {len(items)} values but the sweep has {runs} runs")
     return [check(item) for item in items]
@@ -194,7 +192,7 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     >>> bool(sweep.diverged.any())
     False
     """
-    check_keywords(columns, FIELDS, "simulate_batch")
+    check_keywords(columns, FIELDS)
     spec = spec_from(spec)
     for name in columns:
         if name not in SWEEPABLE:
@@ -208,6 +206,8 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     lengths = {}
     for name, values in columns.items():
         try:
+            if isinstance(values, (str, bytes)):
+                raise TypeError
             lengths[name] = len(values)
         except TypeError:
             raise MRACInputError(name, f"a sweep takes one value per run (a list or an array), got "
@@ -229,7 +229,7 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     for name, shape in (("Gamma", (n + 1, n + 1)),):
         if name in checked:
             checked[name] = checked[name].reshape((runs,) + shape)
-    bound = spec.bound
+    bound = finite_bound(spec.bound)
     z0_one = spec.initial_state()
     z0 = np.ascontiguousarray(np.broadcast_to(z0_one, (runs, z0_one.size)))
     for name, cols in (("x0", slice(0, n)), ("xm0", slice(n, 2 * n)), ("theta0", slice(2 * n, 3 * n + 1))):
@@ -242,13 +242,14 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     b_p = checked.get("b_p", np.full(runs, spec.b_p))
     sign_b = checked.get("sign_b", np.full(runs, spec.sign_b))
     Gamma = checked.get("Gamma", np.broadcast_to(loop.Gamma, (runs, n + 1, n + 1)))
-    amplitude = checked.get("ref_amplitude", np.ones(runs))
+    amplitude = checked.get("ref_amplitude", np.full(runs, spec.ref_amplitude))
     theta_star = matching_parameters(A_p, b_p, loop.model.A_m, spec.b_m)
 
     steps = spec.steps
     t = spec.time_grid()
-    # the command at unit amplitude, scaled per run (a run's ref_amplitude multiplies the spec's command)
-    r_unit = sample_reference(spec.command(), np.linspace(0.0, t[-1], 2 * steps + 1))
+    # the command at unit amplitude, scaled by each run's ref_amplitude (the spec's, unless it is swept)
+    r_unit = sample_reference(as_reference(spec.reference, 1.0, spec.ref_frequency),
+                              np.linspace(0.0, t[-1], 2 * steps + 1))
     batch = BatchParams(np.ascontiguousarray(A_p), np.ascontiguousarray(b_p), np.ascontiguousarray(loop.model.A_m),
                         float(spec.b_m), np.ascontiguousarray(loop.Pb0), np.ascontiguousarray(Gamma),
                         np.ascontiguousarray(sign_b), np.ascontiguousarray(amplitude))
@@ -276,11 +277,11 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     # the same verdicts as simulate(): a finished run with a large h rho is not trusted, and a stop is judged by
     # stop_reason() on the sample the kernel rejected
     status = np.where(h_rho > H_RHO_LIMIT, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS)
-    frozen = {name: read_only(np.asarray(values)) for name, values in columns.items()}
+    frozen = {name: read_only(checked[name]) for name in columns}  # each run's value, as checked
     for j in np.flatnonzero(stopped):
         run = ClosedLoop(spec.replace(**{name: _plain(values[j]) for name, values in frozen.items()}))
         reason = stop_reason(run, code[j], z0[j], z_rejected[j], r_unit[0] * amplitude[j],
-                             r_unit[min(2 * n_kept[j], 2 * steps)] * amplitude[j])
+                             r_unit[min(2 * n_kept[j], 2 * steps)] * amplitude[j], h_rho[j])
         status[j] = status_of(reason)
     t_stop = np.where(stopped, t[np.minimum(n_kept, steps)], np.nan)
     e_final = z_final[:, :n] - z_final[:, n:2 * n]

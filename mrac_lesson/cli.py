@@ -38,8 +38,8 @@ HELP = {
     "a_m": "reference-model coefficients (A_m must be Hurwitz)",
     "b_m": "reference-model gain b_m",
     "sign_b": "sign s_b implemented by the law, +1 or -1",
-    "Gamma": "adaptation gain: n+1 diagonal entries, or (n+1)^2 entries of a matrix, row by row",
-    "Q": "Lyapunov weight: n diagonal entries, or n^2 entries row by row",
+    "Gamma": "adaptation gain: one number g (g I), n+1 diagonal entries, or (n+1)^2 entries row by row",
+    "Q": "Lyapunov weight: one number, n diagonal entries, or n^2 entries row by row",
     "x0": "plant initial state",
     "xm0": "model initial state",
     "theta0": "initial estimate theta_hat(0), n+1 values",
@@ -85,7 +85,7 @@ def _default_text(name) -> str:
 def build_parser() -> argparse.ArgumentParser:
     """The parser: output options, then one option per :class:`LoopSpec` setting."""
     p = _Parser(prog=PROG, description="Simulate sign-corrected MRAC (defaults: the lesson's second-order example).",
-                argument_default=argparse.SUPPRESS)
+                argument_default=argparse.SUPPRESS, allow_abbrev=False)
     out = p.add_argument_group("output")
     out.add_argument("--csv", metavar="PATH", default="mrac_lesson.csv", help="CSV file (default: %(default)s)")
     out.add_argument("--plots", metavar="DIR", default=".", help="folder for the two PNG figures (default: .)")
@@ -109,7 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _square_if_flat(values, n):
-    """A flat list of n*n numbers (n > 1 or given as a matrix on purpose) becomes an n x n matrix."""
+    """One number stays a number (g I), a flat list of n*n numbers (n > 1) becomes an n x n matrix."""
+    if len(values) == 1:
+        return values[0]
     if len(values) == n * n and n > 1:
         return np.reshape(values, (n, n)).tolist()
     return values

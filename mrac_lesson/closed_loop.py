@@ -18,12 +18,13 @@ from .design import lyapunov_matrix, matching_parameters
 from .dynamics import LoopParams
 from .spec import LoopSpec, spec_from
 from .systems import CanonicalPlant, ReferenceModel, input_vector
+from .values import ArrayValue
 
 __all__ = ["AdaptiveController", "ClosedLoop"]
 
 
-@dataclass(frozen=True)
-class AdaptiveController:
+@dataclass(frozen=True, eq=False)
+class AdaptiveController(ArrayValue):
     """Sign-corrected MRAC law ``theta_hat_dot = -s_b Gamma omega e^T P b0`` (``03_adaptive_law_and_proof``).
 
     Attributes
@@ -38,8 +39,8 @@ class AdaptiveController:
     """
 
     sign_b: float
-    Gamma: np.ndarray = field(compare=False)
-    Q: np.ndarray = field(compare=False)
+    Gamma: np.ndarray
+    Q: np.ndarray
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from .validation import as_finite_scalar, as_gain, as_real_array, as_spd_matrix
 __all__ = ["is_hurwitz", "require_hurwitz", "matching_parameters", "lyapunov_matrix", "LYAPUNOV_RTOL"]
 
 #: Largest relative residual ``||A_m^T P + P A_m + Q|| / ||Q||`` accepted from the Lyapunov solve.
-LYAPUNOV_RTOL = 1e-8
+LYAPUNOV_RTOL = 1e-6
 
 
 def _square(A, parameter: str) -> np.ndarray:
@@ -117,7 +117,8 @@ def lyapunov_matrix(A_m, Q=None) -> np.ndarray:
     Q = np.eye(n) if Q is None else as_spd_matrix(Q, "Q", n)
     P = linalg.solve_continuous_lyapunov(A_m.T, -Q)
     P = 0.5 * (P + P.T)
-    residual = np.linalg.norm(A_m.T @ P + P @ A_m + Q) / np.linalg.norm(Q)
+    # the proof uses A_m^T P + P A_m = -Q itself (V_dot = -1/2 e^T Q e): the residual is judged against Q
+    residual = np.linalg.norm(A_m.T @ P + P @ A_m + Q) / np.linalg.norm(Q) if np.all(np.isfinite(P)) else np.inf
     eig = np.linalg.eigvalsh(P) if np.all(np.isfinite(P)) else np.array([np.nan])
     if not (residual <= LYAPUNOV_RTOL and eig[0] > 0.0):
         raise MRACInputError("a_m", f"the Lyapunov equation A_m^T P + P A_m = -Q could not be solved accurately "

@@ -17,6 +17,10 @@ the plant row. Every integrator, the diagnostics, the batch runner and the
 widgets call this function; it is compiled with numba and also callable from
 plain Python.
 
+The kernels use numpy's error model (a division by zero gives inf, it does not
+raise): every division here is by a positive step or is guarded, and it makes
+the loop about a third faster.
+
 Every compiled kernel of the package lives in this file: numba's on-disk cache
 is invalidated per source file, so a kernel that calls :func:`closed_loop_rhs`
 from another file could keep running an old copy of it after an edit.
@@ -71,7 +75,7 @@ DiagnosticBuffers = namedtuple("DiagnosticBuffers",
                                ["z_dot", "u", "sigma_e", "theta_tilde", "V", "V_dot", "dissipation", "mixed_term"])
 
 
-@njit(cache=CACHE, inline="always")
+@njit(cache=CACHE, inline="always", error_model="numpy")
 def closed_loop_rhs(z, r, params, dz):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.
 
@@ -120,7 +124,7 @@ def closed_loop_rhs(z, r, params, dz):
     return u, sigma_e
 
 
-@njit(cache=CACHE)
+@njit(cache=CACHE, error_model="numpy")
 def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
     """Classical fourth-order Runge-Kutta of the closed loop (the lesson's integrator), ``steps`` steps of ``h``.
 
@@ -179,6 +183,7 @@ def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
         d21 = 0.0
         d32 = 0.0
         s11 = 0.0
+        szz = 0.0
         ok = True
         for i in range(m):
             v = z[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -189,7 +194,10 @@ def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
             d21 += a * a
             d32 += b * b
             s11 += k1[i] * k1[i]
-        if d32 > h_rho2 * d21 and d21 > 1e-20 * s11 and d21 > 1e-300:
+            szz += z[i] * z[i]
+        # the estimate only when the stages differ by more than rounding (h |k1| > 1e-8 |z|): at a steady
+        # state the slopes are rounding noise and their ratio means nothing
+        if d32 > h_rho2 * d21 and d21 > 1e-300 and h * h * s11 > 1e-16 * szz:
             h_rho2 = d32 / d21
         row = k + 1 if keep_all else (k + 1) % 2
         out[row, :] = z_next
@@ -202,12 +210,14 @@ def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
         for i in range(n):
             peak_e = max(peak_e, abs(z_next[i] - z_next[n + i]))
         z, z_next = z_next, z
-    u, _ = closed_loop_rhs(z, r_scale * r_grid[2 * steps], params, k1)
+    u = z[3 * n] * r_scale * r_grid[2 * steps]  # u = theta_hat^T [x; r] at the last sample
+    for i in range(n):
+        u += z[2 * n + i] * z[i]
     peak_u = max(peak_u, abs(u))
     return steps + 1, STOP_OK, (steps if keep_all else steps % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2)
 
 
-@njit(cache=CACHE, parallel=True)
+@njit(cache=CACHE, parallel=True, error_model="numpy")
 def rk4_batch(z0, r_grid, h, steps, batch, bound, z_final, z_rejected, stats):
     """:func:`rk4_run` for many loops in parallel, keeping the last state, the peaks and ``h rho`` of each.
 
@@ -230,7 +240,7 @@ def rk4_batch(z0, r_grid, h, steps, batch, bound, z_final, z_rejected, stats):
         stats[j, :] = row
 
 
-@njit(cache=CACHE)
+@njit(cache=CACHE, error_model="numpy")
 def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, out):
     """The Lyapunov signals of ``03_adaptive_law_and_proof`` and ``04_wrong_sign`` at every sample.
 
@@ -309,6 +319,6 @@ def announce_compile(kernel, what: str):
 
     def done():
         elapsed = time.perf_counter() - start
-        if not cached or elapsed > 1.0:
+        if not cached or elapsed > 2.5:  # a cache load takes about a second; more means it compiled
             print(f"mrac_lesson: {what} ready in {elapsed:.1f} s", file=sys.stderr, flush=True)
     return done

@@ -15,18 +15,22 @@ Figures: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` dashed;
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import html
 import io
+import warnings
 
 import ipywidgets as widgets
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+from matplotlib.ticker import FuncFormatter, MaxNLocator, SymmetricalLogLocator
 from PIL import Image
 
 from . import plotting
-from .errors import MRACInputError
+from .errors import MRACInputError, MRACWarning
 from .references import REFERENCE_KINDS
 from .simulation import simulate
 from .spec import LoopSpec, spec_from
@@ -82,6 +86,28 @@ def _sticky_ylim(ax, lo: float, hi: float) -> bool:
     return True
 
 
+def _nice_ceiling(value: float) -> float:
+    """The smallest of 1, 1.5, 2, 3, 4, 5, 6, 8 times a power of ten that is >= ``value`` (an axis end).
+
+    Dragging the horizon slider then changes the time axis only now and then, not at every step.
+    """
+    if not value > 0:
+        return 1.0
+    power = 10.0 ** np.floor(np.log10(value))
+    for mantissa in (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0):
+        if mantissa * power >= value * (1 - 1e-12):
+            return float(mantissa * power)
+    return float(10.0 * power)  # pragma: no cover
+
+
+def _plain_symlog_label(value, _position=None) -> str:
+    """Tick labels of a symmetric-log axis as plain text (``-1e+03``): mathtext is what makes a redraw slow."""
+    if value == 0:
+        return "0"
+    return f"{value:.0e}".replace("e+0", "e").replace("e-0", "e-").replace("e+", "e") if abs(value) >= 1e4 \
+        else f"{value:g}"
+
+
 def _log_slider(value: float, lo: float, hi: float, step: float = 0.05, **kwargs):
     """A FloatLogSlider on ``[lo, hi]`` whose grid of exponents passes through ``log10(value)``.
 
@@ -93,6 +119,21 @@ def _log_slider(value: float, lo: float, hi: float, step: float = 0.05, **kwargs
     above = np.floor((np.log10(hi) - centre) / step + 1e-9)
     return widgets.FloatLogSlider(value=value, base=10, min=centre - below * step, max=centre + above * step,
                                   step=step, readout_format=".3g", **kwargs)
+
+
+def _grid_cells(fig, axes):
+    """For each axes of a grid, the figure-coordinate rectangle it owns: its box grown to the middle of each gap."""
+    boxes = {ax: ax.get_position() for ax in axes}
+    xs = sorted({round(b.x0, 6) for b in boxes.values()})
+    ys = sorted({round(b.y0, 6) for b in boxes.values()})
+    cells = {}
+    for ax, b in boxes.items():
+        left = 0.0 if round(b.x0, 6) == xs[0] else 0.5 * (b.x0 + max(o.x1 for o in boxes.values() if o.x1 <= b.x0))
+        right = 1.0 if round(b.x0, 6) == xs[-1] else 0.5 * (b.x1 + min(o.x0 for o in boxes.values() if o.x0 >= b.x1))
+        bottom = 0.0 if round(b.y0, 6) == ys[0] else 0.5 * (b.y0 + max(o.y1 for o in boxes.values() if o.y1 <= b.y0))
+        top = 1.0 if round(b.y0, 6) == ys[-1] else 0.5 * (b.y1 + min(o.y0 for o in boxes.values() if o.y0 >= b.y1))
+        cells[ax] = (left, bottom, right - left, top - bottom)
+    return cells
 
 
 def _v_dot_held(result) -> bool:
@@ -223,10 +264,17 @@ class Explorer:
             ax.set_title("")
         ax_V.set_zorder(ax_mixed.get_zorder() + 1)  # V and its legend above the mixed term
         ax_V.patch.set_visible(False)
+        self._groups = {ax_track: (ax_track,), ax_theta: (ax_theta,), ax_V: (ax_mixed, ax_V),
+                        ax_mixed: (ax_mixed, ax_V), ax_u: (ax_u,)}
+        self._cells = _grid_cells(fig, (ax_track, ax_theta, ax_V, ax_u))
+        self._cells[ax_mixed] = self._cells[ax_V]
+        for ax in self._axes:
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
         self.figure = fig
         self._lines = lines
         self._background = None
         self._stale_background = True
+        self._stale_axes = set()
 
     def _layout(self):
         c = self.controls
@@ -285,10 +333,14 @@ class Explorer:
         # the frequency does nothing to a step: the slider says so by being disabled
         self.controls["ref_frequency"].disabled = params["reference"] == "step"
         try:
-            self.result = simulate(self.spec.replace(**params))
-            self._draw(self.result)
-            self.status_line = self.describe(self.result)
-            alarm = not self.result.success or self.result.sign_mismatch or not _v_dot_held(self.result)
+            with warnings.catch_warnings(record=True) as caught:  # shown in the status line, not as warnings
+                warnings.simplefilter("always", MRACWarning)
+                self.result = simulate(self.spec.replace(**params))
+                self._draw(self.result)
+            notes = [str(w.message) for w in caught if issubclass(w.category, MRACWarning)]
+            self.status_line = "  |  ".join([self.describe(self.result)] + notes)
+            alarm = (not self.result.success or self.result.sign_mismatch or not _v_dot_held(self.result)
+                     or bool(notes))
         except Exception as exc:  # shown in the status line: a student never sees a traceback
             self.result = None
             self._clear_lines()
@@ -341,11 +393,17 @@ class Explorer:
         ax_track, ax_theta, ax_V, ax_mixed, ax_u = self._axes
         # A diverged run is shown up to just past its stop, on a symmetric-log scale that shows the growth.
         diverged = res.t_stop is not None
-        x_end = min(res.t_final, 1.15 * res.t_stop) if diverged else res.t_final
+        x_end = _nice_ceiling(min(res.t_final, 1.15 * res.t_stop) if diverged else res.t_final)
         scale = "symlog" if diverged else "linear"
         for ax in self._axes:
             if ax.get_yscale() != scale:
                 ax.set_yscale(scale, **({"linthresh": 1.0} if diverged else {}))
+                if diverged:
+                    ax.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=1.0, subs=[1.0]))
+                    ax.yaxis.get_major_locator().set_params(numticks=7)
+                    ax.yaxis.set_major_formatter(FuncFormatter(_plain_symlog_label))
+                else:
+                    ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
                 ax.set_ylim(0.0, 1.0)  # forces _sticky_ylim to choose fresh limits
                 self._stale_background = True
         spans = [
@@ -356,10 +414,11 @@ class Explorer:
             (ax_u, res.u),
         ]
         for ax, values in spans:
-            self._stale_background |= _sticky_ylim(ax, float(np.min(values)), float(np.max(values)))
+            if _sticky_ylim(ax, float(np.nanmin(values)), float(np.nanmax(values))):
+                self._stale_axes.add(ax)
             if ax.get_xlim() != (0.0, x_end):
                 ax.set_xlim(0.0, x_end)
-                self._stale_background = True
+                self._stale_axes.add(ax)
         for mark in self._stop_marks:
             mark.set_visible(res.t_stop is not None)
             if res.t_stop is not None:
@@ -375,21 +434,38 @@ class Explorer:
     def _render(self):
         """Redraw into the PNG of the image widget.
 
-        The frame (axes, ticks, labels, legends) is drawn only when a limit
-        changed and is otherwise restored from a cached bitmap, so an update
-        draws just the moving lines: text is what makes a full draw slow.
+        The frame (axes, ticks, labels, legends) is restored from a cached
+        bitmap, so an update draws just the moving lines: text is what makes a
+        full draw slow. When a panel's limits change, only that panel's cell
+        of the grid is wiped and drawn again; the whole figure only when the
+        scale changes (a run that stops is shown on a symmetric-log scale).
         """
         canvas = self.figure.canvas
         moving = self._moving_artists()
-        if self._stale_background or self._background is None:
-            visible = [(a, a.get_visible()) for _, artists in moving for a in artists]
+        visible = [(a, a.get_visible()) for _, artists in moving for a in artists]
+        full = self._stale_background or self._background is None
+        if full or self._stale_axes:
             for artist, _ in visible:
                 artist.set_visible(False)
-            canvas.draw()
+            if full:
+                canvas.draw()
+            else:
+                # only the panels whose limits changed: wipe each one's cell and draw its axes again
+                canvas.restore_region(self._background)
+                renderer = canvas.get_renderer()
+                groups = {self._groups[ax] for ax in self._stale_axes}
+                for group in groups:
+                    cell = Rectangle(self._cells[group[-1]][:2], *self._cells[group[-1]][2:], transform=self.figure.transFigure,
+                                     facecolor=self.figure.get_facecolor(), edgecolor="none")
+                    cell.set_figure(self.figure)
+                    cell.draw(renderer)
+                    for ax in group:
+                        ax.draw(renderer)
             self._background = canvas.copy_from_bbox(self.figure.bbox)
             for artist, was in visible:
                 artist.set_visible(was)
             self._stale_background = False
+            self._stale_axes.clear()
         else:
             canvas.restore_region(self._background)
         for ax, artists in moving:
@@ -405,5 +481,6 @@ class Explorer:
         """The live widget, plus a PNG of the figure and the status line for viewers without a kernel."""
         bundle = self.widget._repr_mimebundle_(**kwargs)
         data = bundle[0] if isinstance(bundle, tuple) else bundle
-        data = dict(data, **{"image/png": self.image.value, "text/plain": self.status_line})
+        png = base64.b64encode(bytes(self.image.value)).decode("ascii")  # as a notebook stores a PNG
+        data = dict(data, **{"image/png": png, "text/plain": self.status_line})
         return (data, bundle[1]) if isinstance(bundle, tuple) else data

@@ -139,9 +139,8 @@ class Reference:
 
     def at(self, t: float) -> float:
         """``r`` at one time (the adaptive integrator's calls): a fast path for the named kinds."""
-        fast = getattr(self.function, "at", None)
-        if fast is not None:
-            return self.scale * fast(t)
+        if isinstance(self.function, (Step, Sine, MultiSine)):  # Square is a Sine
+            return self.scale * self.function.at(t)
         return float(sample_reference(self, np.array([t]))[0])
 
 

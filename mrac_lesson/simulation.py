@@ -24,6 +24,7 @@ stop the same way:
 from __future__ import annotations
 
 import inspect
+import warnings
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -33,7 +34,7 @@ from scipy.integrate import RK45
 from .closed_loop import ClosedLoop
 from .diagnostics import Diagnostics, compute_diagnostics
 from .dynamics import STOP_BOUND, STOP_NONFINITE, announce_compile, closed_loop_rhs, rk4_run
-from .errors import DivergenceError, MRACInputError
+from .errors import DivergenceError, MRACInputError, MRACWarning
 from .references import sample_reference
 from .spec import DEFAULT_BOUND, SOLVERS, LoopSpec, spec_from, with_spec_signature
 from .values import ArrayValue, read_only
@@ -134,9 +135,9 @@ class SimulationResult(ArrayValue):
     def xm(self):
         return self.z[:, self.n: 2 * self.n]
 
-    @property
+    @cached_property
     def e(self):
-        return self.x - self.xm
+        return read_only(self.x - self.xm)
 
     @property
     def theta(self):
@@ -231,11 +232,12 @@ def _run_rk4(loop, spec, command, t):
     out = np.empty((t.size, loop.order * 3 + 1))
     done = announce_compile(rk4_run, "the simulation kernel")
     kept, code, _, _, _, h_rho = rk4_run(spec.initial_state(), r_grid, 1.0, spec.h, steps, loop.params,
-                                         spec.bound, out)
+                                         finite_bound(spec.bound), out)
     done()
-    reason = None if kept == t.size else stop_reason(loop, code, out[0], out[kept], r_grid[0], r_grid[2 * kept])
+    reason = None if kept == t.size else stop_reason(loop, code, out[0], out[kept], r_grid[0], r_grid[2 * kept],
+                                                     h_rho)
     t_stop = float(t[kept]) if reason else None
-    return t[:kept], _trimmed(out, kept), reason, t_stop, "", float(h_rho)
+    return _trimmed(t, kept), _trimmed(out, kept), reason, t_stop, "", float(h_rho)
 
 
 def _trimmed(out, kept):
@@ -243,26 +245,35 @@ def _trimmed(out, kept):
     return out if kept == out.shape[0] else out[:kept].copy()
 
 
-def stop_reason(loop, code, z0, z_rejected, r0, r_rejected):
+def finite_bound(bound: float) -> float:
+    """``bound`` capped at the largest float, so that a bound of ``inf`` still stops on ``inf`` and ``nan``."""
+    return min(bound, float(np.finfo(float).max))
+
+
+def stop_reason(loop, code, z0, z_rejected, r0, r_rejected, h_rho):
     """Why an RK4 run stopped: ``'nonfinite'`` or ``'bound'`` (the loop diverged), or ``'step'`` (the step's fault).
 
     With the right sign the exact solution keeps ``V(t) <= V(0)`` (``03_adaptive_law_and_proof``), so a
-    rejected sample whose ``V`` is above ``V(0)``, or not finite, was produced by a step too large for the
-    loop, not by the loop. With the wrong sign no such bound holds and a stop is a divergence.
+    rejected sample whose ``V`` is above ``V(0)``, or not finite, reached with ``h rho`` beyond
+    :data:`H_RHO_LIMIT`, was produced by a step too large for the loop, not by the loop. With the wrong
+    sign no such bound holds and a stop is a divergence; with a fine step it is what it says (a state
+    left the bound, or overflowed).
     """
     reason = {STOP_NONFINITE: "nonfinite", STOP_BOUND: "bound"}.get(int(code))
-    if reason is None or loop.sign_mismatch:
+    if reason is None or loop.sign_mismatch or not h_rho > H_RHO_LIMIT:
         return reason
     if not np.all(np.isfinite(z_rejected)):
         return "step"
-    V = compute_diagnostics(np.vstack([z0, z_rejected]), np.array([r0, r_rejected]), loop).V
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MRACWarning)  # only V of two samples is wanted here
+        V = compute_diagnostics(np.vstack([z0, z_rejected]), np.array([r0, r_rejected]), loop).V
     return reason if V[1] <= V[0] * (1.0 + 1e-6) + 1e-300 else "step"
 
 
 def _run_rk45(loop, spec, command, t):
     sample_reference(command, t)  # a command that is not finite on the grid is refused, as for RK4
     params = loop.params
-    bound = spec.bound
+    bound = finite_bound(spec.bound)
 
     def fun(time, z):
         dz = np.empty_like(z)
@@ -303,7 +314,7 @@ def _run_rk45(loop, spec, command, t):
     if reason is not None and filled == t.size:  # the last step went wrong after the last grid sample
         reason = None
     t_stop = float(t[filled]) if reason else None
-    return t[:filled], _trimmed(out, filled), reason, t_stop, detail, float("nan")
+    return _trimmed(t, filled), _trimmed(out, filled), reason, t_stop, detail, float("nan")
 
 
 def status_of(reason) -> int:
@@ -360,7 +371,7 @@ def simulate_loop(loop: ClosedLoop, raise_on_divergence: bool = False) -> Simula
     times, z, reason, t_stop, detail, h_rho = run(loop, spec, command, t)
     r = sample_reference(command, times)
     if reason is None and h_rho > H_RHO_LIMIT:
-        message = (f"The run reached t_final = {spec.t_final:g} s, but the step is too large for these gains "
+        message = (f"The run reached t_final = {spec.t_final:g} s, but with a step too large for these gains "
                    f"(h rho = {h_rho:.3g} > {H_RHO_LIMIT}): the numbers are not trustworthy; "
                    f"{_dt_suggestion(spec, h_rho)}.")
         reason = "step"

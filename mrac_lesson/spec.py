@@ -127,10 +127,17 @@ class LoopSpec:
         for name, size in (("x0", n), ("xm0", n), ("theta0", n + 1)):
             value = getattr(self, name)
             if value is not None:
-                vec = as_finite_vector(value, name, size)
-                if np.max(np.abs(vec)) > bound:
-                    raise MRACInputError(name, f"starts outside the bound |z| <= {bound:g} at which a run stops")
-                put(name, _tuple(vec))
+                put(name, _tuple(as_finite_vector(value, name, size)))
+        # a default spelled out is the default: LoopSpec(Gamma=[8, 8, 5]) == LESSON_EXAMPLE
+        for name in ("Gamma", "Q", "x0", "xm0", "theta0"):
+            if getattr(self, name) is not None and getattr(self, name) == _default_value(name, n):
+                put(name, None)
+        z0 = self.initial_state()
+        for name, block in (("x0", z0[:n]), ("xm0", z0[n:2 * n]), ("theta0", z0[2 * n:])):
+            if np.max(np.abs(block)) > bound:
+                given = "" if getattr(self, name) is not None else " (the default)"
+                raise MRACInputError(name, f"{_tuple(block)}{given} starts outside the bound |z| <= {bound:g} at "
+                                           "which a run stops")
         put("t_final", as_positive_scalar(self.t_final, "t_final"))
         put("dt", as_positive_scalar(self.dt, "dt"))
         if self.dt > self.t_final:
@@ -191,26 +198,19 @@ class LoopSpec:
     @property
     def Gamma_matrix(self) -> np.ndarray:
         """``Gamma`` as a matrix; the default extends the lesson's ``diag(8, 8, 5)`` as ``diag(8, ..., 8, 5)``."""
-        if self.Gamma is None:
-            return np.diag(np.append(np.full(self.order, 8.0), 5.0))
-        return np.array(self.Gamma)
+        return np.array(_default_value("Gamma", self.order) if self.Gamma is None else self.Gamma)
 
     @property
     def Q_matrix(self) -> np.ndarray:
         """``Q`` as a matrix (default the identity)."""
-        return np.eye(self.order) if self.Q is None else np.array(self.Q)
+        return np.array(_default_value("Q", self.order) if self.Q is None else self.Q)
 
     def initial_state(self) -> np.ndarray:
         """``z(0) = [x(0), x_m(0), theta_hat(0)]``; ``x(0)`` defaults to the lesson's ``(0.7, -0.4)``, zero-padded."""
         n = self.order
-        if self.x0 is None:
-            x0 = np.zeros(n)
-            x0[: min(n, 2)] = (0.7, -0.4)[: min(n, 2)]
-        else:
-            x0 = np.array(self.x0)
-        xm0 = np.zeros(n) if self.xm0 is None else np.array(self.xm0)
-        theta0 = np.zeros(n + 1) if self.theta0 is None else np.array(self.theta0)
-        return np.concatenate([x0, xm0, theta0])
+        blocks = [getattr(self, name) if getattr(self, name) is not None else _default_value(name, n)
+                  for name in ("x0", "xm0", "theta0")]
+        return np.concatenate([np.array(block, dtype=float) for block in blocks])
 
     def command(self):
         """The validated command ``r(t)`` (a :class:`~mrac_lesson.references.Reference`)."""
@@ -233,6 +233,19 @@ class LoopSpec:
 
 
 FIELDS = tuple(f.name for f in dataclasses.fields(LoopSpec) if f.init)
+
+
+def _default_value(name: str, n: int) -> tuple:
+    """What ``None`` stands for in the order-dependent settings, as the tuple a spec stores."""
+    if name == "Gamma":
+        return _tuple(np.diag(np.append(np.full(n, 8.0), 5.0)))
+    if name == "Q":
+        return _tuple(np.eye(n))
+    if name == "x0":
+        x0 = np.zeros(n)
+        x0[: min(n, 2)] = (0.7, -0.4)[: min(n, 2)]
+        return _tuple(x0)
+    return _tuple(np.zeros(n + 1 if name == "theta0" else n))
 _EXAMPLE_COEFFS = {"a_p": (1.0, 1.2), "a_m": (4.0, 4.0)}
 
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from .errors import MRACInputError
 from .validation import as_finite_scalar, as_finite_vector, as_gain, as_order
+from .values import read_only
 
 __all__ = [
     "companion_matrix",
@@ -130,7 +131,7 @@ class SignDefiniteSet:
             raise MRACInputError("b_lo", f"must not exceed b_hi, got [{lo:g}, {hi:g}]")
         if lo <= 0.0 <= hi:
             raise MRACInputError(
-                "b_lo",
+                "b_hi" if hi == 0.0 < -lo else "b_lo",
                 f"the admissible set [{lo:g}, {hi:g}] contains 0: the sign of b_p is unknown, "
                 "which is not the sign-definite case",
             )
@@ -170,7 +171,7 @@ class CanonicalPlant:
     def __post_init__(self):
         object.__setattr__(self, "a_p", tuple(as_finite_vector(self.a_p, "a_p").tolist()))
         object.__setattr__(self, "b_p", as_gain(self.b_p, "b_p"))
-        object.__setattr__(self, "A_p", companion_matrix(self.a_p, "a_p"))
+        object.__setattr__(self, "A_p", read_only(companion_matrix(self.a_p, "a_p")))
 
     @property
     def order(self) -> int:
@@ -195,7 +196,7 @@ class ReferenceModel:
 
         object.__setattr__(self, "a_m", tuple(as_finite_vector(self.a_m, "a_m").tolist()))
         object.__setattr__(self, "b_m", as_finite_scalar(self.b_m, "b_m"))
-        object.__setattr__(self, "A_m", require_hurwitz(companion_matrix(self.a_m, "a_m"), "a_m"))
+        object.__setattr__(self, "A_m", read_only(require_hurwitz(companion_matrix(self.a_m, "a_m"), "a_m")))
 
     @property
     def order(self) -> int:

@@ -65,14 +65,14 @@ def as_real_array(value, parameter: str, expected: str = "numbers") -> np.ndarra
     except (TypeError, ValueError):
         raise MRACInputError(parameter, f"must be {expected}, got {short_repr(value)}") from None
     if np.iscomplexobj(arr):
-        raise MRACInputError(parameter, f"must be real {expected}, got complex values {short_repr(value)}")
+        raise MRACInputError(parameter, f"must be {expected} (real, not complex), got {short_repr(value)}")
     if arr.dtype.kind not in "biuf":
         try:
             arr = arr.astype(float)
         except (TypeError, ValueError):
             raise MRACInputError(parameter, f"must be {expected}, got {short_repr(value)}") from None
         if np.iscomplexobj(arr):  # pragma: no cover - object arrays of complex numbers
-            raise MRACInputError(parameter, f"must be real {expected}, got {short_repr(value)}")
+            raise MRACInputError(parameter, f"must be {expected} (real, not complex), got {short_repr(value)}")
     return arr.astype(float, copy=True)
 
 

@@ -28,6 +28,10 @@ def read_only(arr) -> np.ndarray:
 
 
 def _same(a, b) -> bool:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return True  # nan (an RK45 run's h_rho) equals nan here, as arrays compare with equal_nan
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         a, b = np.asarray(a), np.asarray(b)
         return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=a.dtype.kind == "f"))
@@ -35,6 +39,10 @@ def _same(a, b) -> bool:
 
 
 def _hashable(value):
+    if isinstance(value, float) and value != value:
+        return "nan"  # hash(nan) depends on the object since Python 3.10
+    if isinstance(value, dict):
+        return tuple((k, _hashable(v)) for k, v in sorted(value.items()))
     if isinstance(value, np.ndarray):
         data = np.ascontiguousarray(value)
         return ("ndarray", data.shape, data.dtype.str, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
@@ -54,3 +62,10 @@ class ArrayValue:
 
     def __hash__(self):
         return hash((type(self).__name__,) + tuple(_hashable(v) for _, v in self._compared()))
+
+    def __setstate__(self, state):
+        """Unpickling restores the fields and makes their arrays read-only again (so the hash cannot go stale)."""
+        for name, value in state.items():
+            if isinstance(value, np.ndarray):
+                value = read_only(value)
+            object.__setattr__(self, name, value)

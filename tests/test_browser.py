@@ -21,11 +21,15 @@ from pathlib import Path
 
 import pytest
 
-from mrac_lesson.notebook_runner import NOTEBOOK_DIR
-
+NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
+EXPLORER = next(iter(sorted(NOTEBOOK_DIR.glob("*explorer*.ipynb"))), None)
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
+if EXPLORER is None:
+    if IN_CI:
+        raise RuntimeError(f"CI=true but no explorer notebook (*explorer*.ipynb) in {NOTEBOOK_DIR}")
+    pytest.skip(f"no explorer notebook (*explorer*.ipynb) in {NOTEBOOK_DIR}", allow_module_level=True)
 if CHROMIUM is None:
     if IN_CI:
         raise RuntimeError("CI=true but no chromium on PATH: .ci/run must install Debian's chromium")
@@ -33,7 +37,6 @@ if CHROMIUM is None:
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
 
-EXPLORER = next(NOTEBOOK_DIR.glob("*explorer*.ipynb"))
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
@@ -127,7 +130,43 @@ def run_all_cells(page):
     page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
 
 
-def test_explorer_in_jupyterlab(page, tmp_path):
+WATCH_FIGURE = """el => {
+    window.__mracChanged = null;
+    if (el.__mracObserver) { el.__mracObserver.disconnect(); }
+    el.__mracObserver = new MutationObserver(() => { window.__mracChanged = performance.now(); });
+    el.__mracObserver.observe(el, {attributes: true, attributeFilter: ["src"]});
+}"""
+
+
+def timed_change(page, figure, act, what, latencies):
+    """Do ``act`` (a key press or click) and measure, in the page, the time until the figure's image changed."""
+    figure.evaluate(WATCH_FIGURE)
+    start = page.evaluate("() => performance.now()")
+    act()
+    page.wait_for_function("() => window.__mracChanged !== null", timeout=30_000)
+    latencies.append((what, page.evaluate("() => window.__mracChanged") - start))
+
+
+@pytest.fixture(scope="module")
+def latency_report(request):
+    """Collects (control, milliseconds) and prints them after the test: speed is reported, not asserted."""
+    latencies = []
+    yield latencies
+    reporter = request.config.pluginmanager.getplugin("terminalreporter")
+    if latencies and reporter is not None:
+        reporter.write_line("")
+        reporter.write_line("explorer in the browser: key press (or click) to new figure")
+        for what, ms in latencies:
+            reporter.write_line(f"  {what:<28} {ms:7.0f} ms")
+        worst = max(ms for _, ms in latencies)
+        reporter.write_line(f"  {'slowest':<28} {worst:7.0f} ms")
+    folder = os.environ.get("MRAC_SCREENSHOT_DIR")
+    if folder and latencies:
+        lines = [f"{what}\t{ms:.0f}" for what, ms in latencies]
+        (Path(folder) / "explorer_latency.tsv").write_text("control\tms\n" + "\n".join(lines) + "\n")
+
+
+def test_explorer_in_jupyterlab(page, tmp_path, latency_report):
     run_all_cells(page)
     app = page.locator(".mrac-explorer").first
     try:
@@ -141,20 +180,30 @@ def test_explorer_in_jupyterlab(page, tmp_path):
     figure = app.locator(".mrac-figure").first
     figure.scroll_into_view_if_needed()
     shoot(app, "explorer_lesson.png")
-    src, png = figure.get_attribute("src"), figure.screenshot()
+    # the frequency slider can do nothing to a step: it is disabled
+    assert app.locator(".mrac-ref-frequency input, .mrac-ref-frequency .noUi-target[disabled], "
+                       ".mrac-ref-frequency.mod-disabled, .mrac-ref-frequency [disabled]").count() > 0, \
+        "the frequency slider should be disabled while the command is a step"
+    png = figure.screenshot()
 
-    handles = [(f"Gamma slider {i}", app.locator(f".mrac-gamma-{i} .noUi-handle").first) for i in range(3)]
-    handles += [("Gamma scale", app.locator(".mrac-gamma-scale .noUi-handle").first),
-                ("b_p slider", app.locator(".mrac-bp .noUi-handle").first)]
-    for what, handle in handles:
+    sliders = [(f"Gamma slider {i}", f".mrac-gamma-{i}") for i in range(3)]
+    sliders += [("Gamma scale", ".mrac-gamma-scale"), ("b_p slider", ".mrac-b-p"),
+                ("amplitude slider", ".mrac-ref-amplitude"), ("t_final slider", ".mrac-t-final")]
+    for what, selector in sliders:
+        handle = app.locator(f"{selector} .noUi-handle").first
         handle.focus()
-        handle.press("ArrowLeft")
-        handle.press("ArrowLeft")
-        src, png = wait_for_new_figure(page, figure, src, png, what)
+        for step in (1, 2):
+            timed_change(page, figure, lambda: handle.press("ArrowLeft"), f"{what}, step {step}", latency_report)
+        page.wait_for_timeout(300)
+        new_png = figure.screenshot()
+        assert new_png != png, f"the figure did not change after moving the {what}"
+        png = new_png
         assert "Internal error" not in status.inner_text()
 
-    app.locator(".mrac-sign button", has_text="-1").click()
-    src, png = wait_for_new_figure(page, figure, src, png, "the s_b flip")
+    timed_change(page, figure, lambda: app.locator(".mrac-sign-b button", has_text="-1").click(), "s_b flip to -1",
+                 latency_report)
     sync_api.expect(status).to_contain_text("diverged at t =", timeout=30_000)
     sync_api.expect(status).to_contain_text("implemented sign opposite to sgn b_p")
+    page.wait_for_timeout(300)
+    assert figure.screenshot() != png, "the figure did not change after the s_b flip"
     shoot(app, "explorer_wrong_sign.png")

@@ -1,17 +1,40 @@
-"""The command line mirrors the lesson's programs."""
+"""The command line mirrors the lesson's programs; one flag per LoopSpec setting; exit codes 0/1/2/3."""
+
+import dataclasses
 
 import numpy as np
+import pytest
 
-from mrac_lesson.cli import main
+import mrac_lesson
+import mrac_lesson.simulation
+from mrac_lesson import LESSON_EXAMPLE
+from mrac_lesson.cli import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OK, EXIT_UNTRUSTED, build_parser, main
+from mrac_lesson.spec import FIELDS
+from conftest import (LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA_TEXT, LESSON_SAMPLES, WRONG_SIGN_SAMPLES,
+                      WRONG_SIGN_T_STOP)
+
+
+def exit_code(argv):
+    """main()'s exit status, whether it returns it or argparse raises SystemExit with it."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+def test_exit_codes_are_the_documented_ones():
+    assert (EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_UNTRUSTED) == (0, 1, 2, 3)
 
 
 def test_default_run_prints_lesson_numbers_and_writes_outputs(tmp_path, capsys):
     code = main(["--csv", str(tmp_path / "out.csv"), "--plots", str(tmp_path / "figs")])
     out = capsys.readouterr().out
     assert code == 0
-    assert "Final tracking-error norm: 3.254382e-06" in out
-    assert "Final parameter estimate: [0.11074689, -0.47507955, 0.38924899]" in out
-    assert (tmp_path / "out.csv").read_text().startswith("t,x1,x2,xm1,xm2,e1,e2,theta_x1,theta_x2,theta_r,u\n")
+    assert f"Final tracking-error norm: {LESSON_FINAL_ERROR_NORM}" in out
+    assert f"Final parameter estimate: {LESSON_FINAL_THETA_TEXT}" in out
+    text = (tmp_path / "out.csv").read_text()
+    assert text.startswith("t,x1,x2,xm1,xm2,e1,e2,theta_x1,theta_x2,theta_r,u\n")
+    assert len(text.splitlines()) == LESSON_SAMPLES + 1
     for name in ("tracking", "parameters"):
         png = tmp_path / "figs" / f"mrac_lesson_{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -19,18 +42,34 @@ def test_default_run_prints_lesson_numbers_and_writes_outputs(tmp_path, capsys):
 
 def test_diverged_run_exits_1_and_keeps_csv(tmp_path, capsys):
     csv = tmp_path / "wrong.csv"
-    code = main(["--sign", "-1", "--csv", str(csv), "--no-plots"])
+    code = main(["--sign-b", "-1", "--csv", str(csv), "--no-plots"])
     out = capsys.readouterr().out
     assert code == 1
-    assert "diverged at t = 1.436 s" in out
+    assert f"diverged at t = {WRONG_SIGN_T_STOP:.3f} s" in out
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
-    assert data.shape == (718, 11) and np.all(np.isfinite(data))
+    assert data.shape == (WRONG_SIGN_SAMPLES, 11) and np.all(np.isfinite(data))
+    assert data[-1, 0] < WRONG_SIGN_T_STOP
     assert not list(tmp_path.glob("*.png"))
 
 
+def test_step_too_large_exits_3(tmp_path, capsys):
+    code = main(["--Gamma", "3e5", "3e5", "3e5", "--t-final", "4", "--csv", str(tmp_path / "o.csv"), "--no-plots"])
+    out = capsys.readouterr().out
+    assert code == 3
+    assert "step too large" in out and "not trustworthy" in out
+    assert (tmp_path / "o.csv").exists()
+
+
+def test_rk45_out_of_budget_exits_3(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(mrac_lesson.simulation, "RK45_MAX_STEPS", 5)
+    code = main(["--solver", "rk45", "--csv", str(tmp_path / "o.csv"), "--no-plots"])
+    assert code == 3
+    assert "budget of 5 steps" in capsys.readouterr().out
+
+
 def test_options_reach_the_simulation(tmp_path, capsys):
-    code = main(["--plant-a", "2", "--model-a", "3", "--bm", "3", "--bp", "-1.5", "--sign", "-1",
-                 "--gamma", "4", "2", "--x0", "0.3", "--t-final", "5", "--dt", "0.001", "--solver", "rk45",
+    code = main(["--a-p", "2", "--a-m", "3", "--b-m", "3", "--b-p", "-1.5", "--sign-b", "-1",
+                 "--Gamma", "4", "2", "--x0", "0.3", "--t-final", "5", "--dt", "0.001", "--solver", "rk45",
                  "--reference", "square", "--ref-amplitude", "2", "--ref-frequency", "0.5",
                  "--csv", str(tmp_path / "o.csv"), "--no-plots"])
     assert code == 0
@@ -38,6 +77,48 @@ def test_options_reach_the_simulation(tmp_path, capsys):
     assert header == "t,x1,xm1,e1,theta_x1,theta_r,u"
     assert len(rows) == 5001
     assert float(rows[-1].split(",")[0]) == 5.0
+    expected = mrac_lesson.simulate(a_p=[2], a_m=[3], b_m=3, b_p=-1.5, sign_b=-1, Gamma=[4, 2], x0=[0.3],
+                                    t_final=5, dt=0.001, solver="rk45", reference="square", ref_amplitude=2,
+                                    ref_frequency=0.5)
+    assert f"Final tracking-error norm: {expected.final_error_norm:.6e}" in capsys.readouterr().out
+    np.testing.assert_array_equal(np.loadtxt(tmp_path / "o.csv", delimiter=",", skiprows=1)[:, 4:6],
+                                  expected.theta)
+
+
+def test_matrix_flags_xm0_theta0_and_bound(tmp_path, capsys):
+    """--Gamma and --Q take a matrix row by row; --xm0, --theta0 and --bound reach the run."""
+    argv = ["--Gamma", "8", "1", "0", "1", "8", "0", "0", "0", "5", "--Q", "2", "0.5", "0.5", "1",
+            "--xm0", "0.1", "-0.1", "--theta0", "-1", "-1", "1", "--bound", "1e6", "--t-final", "3",
+            "--csv", str(tmp_path / "o.csv"), "--no-plots"]
+    assert main(argv) == 0
+    expected = mrac_lesson.simulate(Gamma=[[8, 1, 0], [1, 8, 0], [0, 0, 5]], Q=[[2, 0.5], [0.5, 1]],
+                                    xm0=[0.1, -0.1], theta0=[-1, -1, 1], bound=1e6, t_final=3)
+    data = np.loadtxt(tmp_path / "o.csv", delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(data[:, 7:10], expected.theta)
+    assert data[0, 3] == 0.1 and data[0, 7] == -1.0
+
+
+def test_every_loopspec_setting_has_its_flag_with_the_examples_default(capsys):
+    parser = build_parser()
+    flags = {option for action in parser._actions for option in action.option_strings}
+    for name in FIELDS:
+        assert "--" + name.replace("_", "-") in flags, name
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    assert info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(default: 2)" in text and "(default: diagonal 8 8 5)" in text and "(default: 0.7 -0.4)" in text
+    # nothing given: every setting is the example's
+    assert {f.name for f in dataclasses.fields(LESSON_EXAMPLE) if f.init} == set(FIELDS)
+    assert vars(parser.parse_args([])).keys() == {"csv", "plots", "no_plots"}
+
+
+def test_old_flags_are_gone(tmp_path, capsys):
+    for old in (["--bp", "2"], ["--gamma", "8", "8", "5"], ["--plant-a", "1", "1.2"], ["--model-a", "4", "4"]):
+        assert exit_code(old + ["--csv", str(tmp_path / "o.csv"), "--no-plots"]) == 2, old
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "o.csv").exists()
 
 
 def test_unwritable_csv_is_a_clear_error(tmp_path, capsys):

@@ -59,6 +59,8 @@ def test_exercise_has_an_answer_cell_and_a_hidden_solution_in_its_notebook(exerc
     assert solutions, f"{exercise.notebook} has no solution cell (tag 'solution') calling {call})"
     for cell in solutions:
         assert cell.metadata.get("jupyter", {}).get("source_hidden") is True, "the solution is hidden until opened"
+        assert cell.metadata.get("jupyter", {}).get("outputs_hidden") is True, "its output is hidden too"
+        assert not cell.get("outputs"), "a committed solution cell keeps no output (it would give the answer away)"
         assert "assert" in cell.source, "the solution cell asserts that the checker accepts it"
 
 

@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
-from mrac_lesson import (MatchingError, MRACInputError, SignDefiniteSet, canonical_realization,
-                         high_frequency_gain, matching_parameters, relative_degree)
+from mrac_lesson import (CanonicalPlant, MatchingError, MRACInputError, ReferenceModel, SignDefiniteSet,
+                         canonical_realization, high_frequency_gain, input_vector, is_hurwitz, lyapunov_matrix,
+                         matching_parameters, relative_degree)
+from mrac_lesson.design import require_hurwitz
 from mrac_lesson.systems import companion_matrix
 
 
@@ -58,8 +60,9 @@ def test_matching_fails_clearly_when_it_cannot_hold():
     A_m = companion_matrix([4, 4])
     with pytest.raises(MatchingError, match="first n-1 rows"):
         matching_parameters([[0.0, 2.0], [-1.0, -1.2]], 2.0, A_m, 4.0)
-    with pytest.raises(MatchingError, match="b_p = 0"):
+    with pytest.raises(MRACInputError, match="'b_p'.*nonzero") as info:
         matching_parameters(companion_matrix([1, 1.2]), 0.0, A_m, 4.0)
+    assert info.value.parameter == "b_p"
     with pytest.raises(MatchingError, match="same order"):
         matching_parameters(companion_matrix([1, 1.2, 1]), 1.0, A_m, 4.0)
 
@@ -70,3 +73,41 @@ def test_problem_1_closed_form(a, am, bp, bm):
     theta = matching_parameters(companion_matrix(a), bp, companion_matrix(am), bm)
     np.testing.assert_allclose(theta[:-1], (np.array(a) - np.array(am)) / bp)
     assert theta[-1] == pytest.approx(bm / bp)
+
+
+def test_matching_parameters_of_a_stack_of_plants():
+    a = np.array([[1.0, 1.2], [2.0, -0.5], [0.0, 3.0]])
+    b_p = np.array([2.0, -1.0, 0.5])
+    A_p = np.stack([companion_matrix(row) for row in a])
+    theta = matching_parameters(A_p, b_p, companion_matrix([4, 4]), 4.0)
+    assert theta.shape == (3, 3)
+    for j in range(3):
+        np.testing.assert_allclose(theta[j], matching_parameters(A_p[j], b_p[j], companion_matrix([4, 4]), 4.0))
+
+
+def test_hurwitz_checks_and_the_lyapunov_matrix():
+    assert is_hurwitz(companion_matrix([4, 4])) and not is_hurwitz(companion_matrix([1, -1]))
+    with pytest.raises(MRACInputError, match="'A_m'.*not Hurwitz"):
+        require_hurwitz(companion_matrix([-4, 4]), "A_m")
+    with pytest.raises(MRACInputError, match="not Hurwitz"):
+        lyapunov_matrix(companion_matrix([1, -1]))
+    A_m = companion_matrix([6, 11, 6])
+    Q = np.diag([1.0, 2.0, 3.0])
+    P = lyapunov_matrix(A_m, Q)
+    np.testing.assert_allclose(A_m.T @ P + P @ A_m, -Q, atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(P) > 0) and np.array_equal(P, P.T)
+
+
+def test_plant_and_model_objects():
+    plant = CanonicalPlant((1.0, 1.2), -2.0)
+    np.testing.assert_array_equal(plant.A_p, [[0.0, 1.0], [-1.0, -1.2]])
+    assert plant.order == 2 and plant.sgn_b_p == -1.0 and CanonicalPlant((1.0, 1.2), 2.0).sgn_b_p == 1.0
+    with pytest.raises(MRACInputError, match="'b_p'"):
+        CanonicalPlant((1.0, 1.2), 0.0)
+    model = ReferenceModel((4.0, 4.0), 4.0)
+    np.testing.assert_array_equal(model.A_m, [[0.0, 1.0], [-4.0, -4.0]])
+    with pytest.raises(MRACInputError, match="'a_m'.*not Hurwitz"):
+        ReferenceModel((-4.0, 4.0), 4.0)
+    np.testing.assert_array_equal(input_vector(3), [0.0, 0.0, 1.0])
+    with pytest.raises(MRACInputError, match="'n'"):
+        input_vector(0)

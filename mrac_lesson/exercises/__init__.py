@@ -22,7 +22,12 @@ import html
 from dataclasses import dataclass, field
 from typing import Callable
 
-__all__ = ["Exercise", "Verdict", "check", "register", "exercises", "EXERCISES", "NOT_ATTEMPTED"]
+import numpy as np
+
+from ..validation import short_repr
+
+__all__ = ["Exercise", "Verdict", "check", "register", "exercises", "read_numbers", "read_number", "EXERCISES",
+           "NOT_ATTEMPTED"]
 
 #: What a reader leaves in the answer cell before trying.
 NOT_ATTEMPTED = Ellipsis
@@ -124,6 +129,37 @@ def check(name: str, answer) -> Verdict:
         hint = f" Hint: {exercise.hint}" if exercise.hint else ""
         return Verdict(name, False, f"your answer could not be checked ({type(exc).__name__}: {exc}).{hint}")
     return Verdict(name, bool(correct), message)
+
+
+def read_numbers(answer, shape, what: str) -> np.ndarray:
+    """A reader's ``answer`` as a finite float array of ``shape``; a ValueError saying what was expected otherwise.
+
+    The checkers use it to read an answer; :func:`check` turns the ValueError into a verdict in words.
+    """
+    if isinstance(answer, (str, bytes, dict)) or answer is None:
+        raise ValueError(f"expected {what}, got {short_repr(answer)}")
+    try:
+        arr = np.asarray(answer, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected {what}, got {short_repr(answer)}") from None
+    if arr.shape != shape:
+        raise ValueError(f"expected {what} (shape {shape}), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"expected {what}, all finite")
+    return arr
+
+
+def read_number(answer) -> float | None:
+    """A reader's ``answer`` as one finite float, or ``None`` when it is not one (text, a list, nan, ...)."""
+    if isinstance(answer, (str, bytes, bool)) or answer is None:
+        return None
+    try:
+        value = np.asarray(answer, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if value.ndim != 0 or not np.isfinite(value):
+        return None
+    return float(value)
 
 
 def _load_all() -> None:

@@ -1,0 +1,282 @@
+"""Exercises of ``04_wrong_sign``: the uncancelled mixed term, the sign of ``V_dot``, the mirror symmetry
+``(b_p, s_b) -> (-b_p, -s_b)`` and the blow-up time for a larger ``Gamma``.
+
+Every checker compares with numbers the package computes (a simulation, or the
+diagnostics of :mod:`mrac_lesson.diagnostics` at a state), never with a
+hard-coded result.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from . import Exercise, register
+
+NOTEBOOK = "04_wrong_sign"
+
+# -- settings the prompts name (the checkers recompute everything from them) ------------------------------------
+COEFFICIENT_B_P = -3.0          # plant gain of the "coefficient" exercise
+COEFFICIENT_SIGN_B = +1.0       # the (wrong) implemented sign
+V_DOT_STATE = {"x": (1.2, 0.0), "x_m": (1.0, 0.0), "theta_tilde": (0.5, 0.0, 0.5), "r": 1.0}
+BLOW_UP_GAMMA = (32.0, 32.0, 20.0)   # four times the lesson's diag(8, 8, 5)
+BLOW_UP_TOLERANCE = 0.10             # relative
+MIRROR_NUMBER_TOLERANCE = 1e-3       # absolute, for a final estimate given as three numbers (3 decimals)
+
+
+# -- helpers ----------------------------------------------------------------------------------------------------
+def _ml():
+    import mrac_lesson
+
+    return mrac_lesson
+
+
+def _as_number(answer, what):
+    """``(value, None)`` or ``(None, message)`` for an answer that should be one real number."""
+    if answer is None:
+        return None, f"the answer is None: give {what} as a number (a function that forgot to return?)"
+    if isinstance(answer, (bool, np.bool_)):
+        return None, f"give {what} as a number, not True/False"
+    if isinstance(answer, str):
+        try:
+            answer = float(answer)
+        except ValueError:
+            return None, f"give {what} as a number (e.g. 1.5), not the text {answer!r}"
+    try:
+        value = np.asarray(answer, dtype=float)
+    except (TypeError, ValueError):
+        return None, f"give {what} as one number; could not read {answer!r}"
+    if value.size != 1:
+        return None, f"give {what} as ONE number; you gave {value.size} values"
+    value = float(value.reshape(()))
+    if not np.isfinite(value):
+        return None, f"give {what} as a finite number, not {value}"
+    return value, None
+
+
+def _as_vector(answer, n, what):
+    """``(array, None)`` or ``(None, message)`` for an answer that should be ``n`` real numbers."""
+    if answer is None:
+        return None, f"the answer is None: give {what} as {n} numbers (a function that forgot to return?)"
+    if isinstance(answer, str):
+        return None, f"give {what} as {n} numbers, e.g. [0.1, -0.2, 0.3], not text"
+    try:
+        value = np.asarray(answer, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return None, f"give {what} as {n} numbers; could not read {answer!r}"
+    if value.size != n:
+        return None, f"give {what} as {n} numbers (theta_x1, theta_x2, theta_r); you gave {value.size}"
+    if not np.all(np.isfinite(value)):
+        return None, f"{what} must be finite numbers"
+    return value, None
+
+
+# -- 1. recall: the coefficient of the mixed term --------------------------------------------------------------
+@lru_cache(maxsize=None)
+def mixed_coefficient(b_p=COEFFICIENT_B_P, sign_b=COEFFICIENT_SIGN_B) -> float:
+    """The mixed term divided by ``sigma_e theta_tilde' omega`` along a short simulated run (package numbers)."""
+    res = _ml().simulate(b_p=b_p, sign_b=sign_b, t_final=0.5)
+    omega = np.column_stack([res.x, res.r])
+    base = res.sigma_e * np.einsum("ki,ki->k", res.theta_tilde, omega)
+    k = int(np.argmax(np.abs(base)))
+    return float(res.mixed_term[k] / base[k])
+
+
+def _check_coefficient(answer):
+    value, problem = _as_number(answer, "the coefficient")
+    if problem:
+        return False, problem
+    right = mixed_coefficient()
+    b_p, s_b = COEFFICIENT_B_P, COEFFICIENT_SIGN_B
+    if np.isclose(value, right, rtol=1e-6, atol=1e-9):
+        return True, (f"b_p - |b_p| s_b = {b_p:g} - {abs(b_p):g}·({s_b:+g}) = {right:g} = 2 b_p: the two mixed "
+                      "terms add up instead of cancelling.")
+    if np.isclose(value, 0.0, atol=1e-9):
+        return False, ("0 is the coefficient with the RIGHT sign (s_b = sgn b_p = -1). Here s_b = +1 is wrong, so "
+                       "the term from the law does not cancel the one from the error dynamics.")
+    if np.isclose(value, -right, rtol=1e-6):
+        return False, ("right size, wrong sign: you used |b_p| where the sign belongs. With b_p < 0 the bracket "
+                       "b_p - |b_p|·(+1) = 2 b_p is negative.")
+    if np.isclose(value, b_p, rtol=1e-6) or np.isclose(value, abs(b_p), rtol=1e-6):
+        return False, ("that is b_p (or |b_p|) alone; the bracket has two terms: b_p from the error dynamics and "
+                       "-|b_p| s_b from the adaptive law. Substitute both.")
+    return False, (f"not the coefficient. Substitute b_p = {b_p:g}, |b_p| = {abs(b_p):g} and s_b = {s_b:+g} "
+                   "into b_p - |b_p| s_b.")
+
+
+register(Exercise(
+    name="wrong_sign_coefficient", notebook=NOTEBOOK, level="recall",
+    prompt=(f"A plant has b_p = {COEFFICIENT_B_P:g} but the law is implemented with s_b = {COEFFICIENT_SIGN_B:+g}. "
+            "Give the number that multiplies sigma_e theta_tilde' omega in V_dot, i.e. b_p - |b_p| s_b."),
+    checker=_check_coefficient,
+    wrong_answers=(0.0, 6.0, -3.0),
+    hint="one number, e.g. answer = 4.0",
+))
+
+
+# -- 2. apply: the sign of V_dot at a state --------------------------------------------------------------------
+@lru_cache(maxsize=None)
+def v_dot_at_state() -> tuple[float, float, float]:
+    """``(V_dot, dissipation, mixed)`` at :data:`V_DOT_STATE` for the lesson's loop with ``s_b = -1``."""
+    from ..diagnostics import compute_diagnostics
+
+    loop = _ml().ClosedLoop.from_spec(sign_b=-1.0)
+    s = V_DOT_STATE
+    z = np.concatenate([s["x"], s["x_m"], loop.theta_star + np.asarray(s["theta_tilde"])])
+    d = compute_diagnostics(z[None, :], np.array([s["r"]]), loop)
+    return float(d.V_dot[0]), float(d.dissipation[0]), float(d.mixed_term[0])
+
+
+_SIGN_WORDS = {"positive": 1, "+": 1, "+1": 1, "grows": 1, "increases": 1, "up": 1,
+               "negative": -1, "-": -1, "-1": -1, "decreases": -1, "falls": -1, "down": -1,
+               "zero": 0, "0": 0}
+
+
+def _check_v_dot_sign(answer):
+    v_dot, dissipation, mixed = v_dot_at_state()
+    if isinstance(answer, str):
+        word = answer.strip().lower()
+        if word not in _SIGN_WORDS:
+            return False, f"write the sign as +1 or -1 (or 'positive' / 'negative'); could not read {answer!r}"
+        value, given_value = float(_SIGN_WORDS[word]), False
+    else:
+        value, problem = _as_number(answer, "the sign of V_dot (+1 or -1), or its value")
+        if problem:
+            return False, problem
+        given_value = value not in (1.0, -1.0, 0.0)
+    if np.sign(value) != np.sign(v_dot):
+        if np.sign(value) == 0:
+            return False, ("the mixed term does not vanish here: with s_b = -1 on b_p = 2 its coefficient is 2 b_p "
+                           "= 4, and sigma_e theta_tilde' omega is not zero at this state.")
+        if given_value and np.isclose(value, dissipation, rtol=1e-3):
+            return False, (f"{value:g} is only the dissipation -1/2 e'Qe; with the wrong sign the mixed term "
+                           "2 b_p sigma_e theta_tilde' omega is there too. Add it.")
+        return False, ("wrong sign. V_dot = -1/2 e'Qe + 2 b_p sigma_e theta_tilde' omega here: compute "
+                       "sigma_e = e'P b0 and theta_tilde' omega (omega = [x; r]), then compare the two terms. "
+                       "The proof's 'V_dot <= 0' does not hold with the wrong sign.")
+    if given_value and not np.isclose(value, v_dot, rtol=0.02, atol=1e-4):
+        missing = " (did you leave out -1/2 e'Qe?)" if np.isclose(value, mixed, rtol=0.02) else ""
+        return False, (f"the sign is right, the value is not: V_dot = {v_dot:.4g} at this state{missing}. "
+                       "Give +1 if you only mean the sign.")
+    return True, (f"V_dot = {dissipation:.4g} (dissipation) + {mixed:.4g} (mixed) = {v_dot:+.4g} > 0: at this state "
+                  "the uncancelled term outweighs the dissipation and V grows.")
+
+
+register(Exercise(
+    name="v_dot_sign", notebook=NOTEBOOK, level="apply",
+    prompt=("Lesson's loop (b_p = 2, Q = I, P from notebook 3) with the wrong sign s_b = -1, at the state "
+            "x = (1.2, 0), x_m = (1, 0), theta_hat = theta* + (0.5, 0, 0.5), r = 1. Is V_dot positive (+1) or "
+            "negative (-1)? (Its value is accepted too.)"),
+    checker=_check_v_dot_sign,
+    wrong_answers=(-1, 0, -0.02),
+    hint="answer = +1, answer = -1, or the value of V_dot",
+))
+
+
+# -- 3. analyse: the mirror symmetry (b_p, s_b) -> (-b_p, -s_b) ------------------------------------------------
+@lru_cache(maxsize=None)
+def mirror_runs():
+    """The lesson's run and the run with ``b_p`` and ``s_b`` both negated."""
+    ml = _ml()
+    lesson = ml.simulate()
+    mirrored = ml.simulate(lesson.spec, b_p=-lesson.spec.b_p, sign_b=-lesson.spec.sign_b)
+    return lesson, mirrored
+
+
+def _predicted_history(answer, theta):
+    """``answer`` applied to the whole history, or row by row if it was written for one estimate at a time."""
+    if answer(theta[0].copy()) is None:
+        raise ValueError("it returned None (a missing return?)")
+    try:
+        out = np.asarray(answer(theta.copy()), dtype=float)
+        if out.shape == theta.shape:
+            return out
+    except Exception:
+        pass
+    return np.array([np.asarray(answer(row.copy()), dtype=float) for row in theta])
+
+
+def _check_mirror(answer):
+    lesson, mirrored = mirror_runs()
+    if not np.allclose(mirrored.x, lesson.x, rtol=0, atol=1e-12):  # the premise of the exercise
+        return False, "the two runs' plant states differ: this is a package bug, please report it"
+    if callable(answer):
+        try:
+            given = _predicted_history(answer, np.array(lesson.theta))
+        except Exception as exc:
+            return False, (f"your function could not be applied to the estimates ({type(exc).__name__}: {exc}); it "
+                           "should take theta_hat (an array of rows) and return the mirrored run's theta_hat")
+        if given.shape != lesson.theta.shape:
+            return False, (f"your function returned shape {given.shape}; it should return one row per sample, "
+                           f"like its input {lesson.theta.shape}")
+        target, unchanged, what = mirrored.theta, lesson.theta, "your function"
+    else:
+        given, problem = _as_vector(answer, lesson.n + 1, "the mirrored run's final estimate")
+        if problem:
+            return False, problem
+        target, unchanged, what = mirrored.final_theta, lesson.final_theta, "your final estimate"
+    tol = 1e-6 if callable(answer) else MIRROR_NUMBER_TOLERANCE
+    if np.allclose(given, target, atol=tol):
+        return True, ("theta_hat of the mirrored run is -theta_hat of the lesson, sample by sample, and x(t) is the "
+                      "same: the plant only feels b_p·theta_hat, and the law's -s_b turns the estimates round.")
+    if np.allclose(given, unchanged, atol=tol):
+        return False, (f"{what} leaves the estimates unchanged. The plant feels b_p·u = b_p·theta_hat' omega: "
+                       "with b_p negated and x(t) the same, what must theta_hat do?")
+    if not callable(answer) and np.allclose(given, mirrored.theta_star, atol=tol):
+        return False, ("that is -theta*, the mirrored loop's matching values; the estimates never reach theta* "
+                       "(notebook 5). Mirror the lesson's final ESTIMATE instead.")
+    if not callable(answer) and np.allclose(given, lesson.theta_star, atol=tol):
+        return False, "that is theta*, the matching values; the question is about the estimates the law reaches."
+    return False, (f"{what} does not match the mirrored run. Write the plant and the law with b_p -> -b_p and "
+                   "s_b -> -s_b and look for a change of theta_hat that leaves both equations as they were.")
+
+
+register(Exercise(
+    name="mirror_symmetry", notebook=NOTEBOOK, level="analyse",
+    prompt=("Negate both b_p and s_b (b_p = -2, s_b = -1, all else the lesson's). The plant states x(t) come out "
+            "the same. Give mirror(theta_hat), a function mapping the lesson's estimates to the mirrored run's, or "
+            "the mirrored run's final estimate (3 numbers, to 3 decimals; the lesson's example ends at "
+            "theta_hat(20 s) = (0.1107, -0.4751, 0.3892))."),
+    checker=_check_mirror,
+    wrong_answers=(lambda theta: theta, (0.11074689, -0.47507955, 0.38924899), (1.5, 1.4, -2.0)),
+    hint="a function, e.g. answer = lambda theta: 2 * theta, or three numbers",
+))
+
+
+# -- 4. transfer: the blow-up time for a larger Gamma ----------------------------------------------------------
+@lru_cache(maxsize=None)
+def blow_up_times() -> tuple[float, float]:
+    """``t_stop`` of the wrong-sign run with the lesson's Gamma and with :data:`BLOW_UP_GAMMA`."""
+    ml = _ml()
+    return (float(ml.simulate(sign_b=-1.0).t_stop), float(ml.simulate(sign_b=-1.0, Gamma=BLOW_UP_GAMMA).t_stop))
+
+
+def _check_blow_up(answer):
+    value, problem = _as_number(answer, "the stop time in seconds")
+    if problem:
+        return False, problem
+    base, right = blow_up_times()
+    if value <= 0:
+        return False, "a time after the start is positive"
+    if abs(value - right) <= BLOW_UP_TOLERANCE * right:
+        return True, (f"the run stops at t = {right:.3f} s (you said {value:.3g} s). Four times the gain, about half "
+                      "the time: the escape speeds up roughly like 1/sqrt(Gamma), not like 1/Gamma.")
+    if value >= base * (1 - BLOW_UP_TOLERANCE):
+        return False, (f"{value:.3g} s is not earlier than the lesson's {base:.3f} s. Gamma scales how fast theta_hat "
+                       "moves, and the runaway feeds on theta_hat: a larger Gamma makes it faster.")
+    if abs(value - base / 4) <= BLOW_UP_TOLERANCE * base / 4:
+        return False, ("that is 1.436 s / 4, as if the time scaled like 1/Gamma; it shrinks more slowly. Gamma "
+                       "multiplies only the law's equation, not the plant's or the model's.")
+    side = "early" if value < right else "late"
+    return False, f"{value:.3g} s is too {side} (more than {BLOW_UP_TOLERANCE:.0%} off); simulate it to check."
+
+
+register(Exercise(
+    name="blow_up_time", notebook=NOTEBOOK, level="transfer",
+    prompt=("With the wrong sign (s_b = -1 on b_p = 2) and Gamma = diag(8, 8, 5) the run (RK4, dt = 2 ms) stops at "
+            "1.436 s. Estimate the stop time, in seconds, for Gamma = diag(32, 32, 20) (within 10 %)."),
+    checker=_check_blow_up,
+    wrong_answers=(1.436, 0.359, 5.744),
+    hint="one number of seconds, e.g. answer = 1.0",
+))

@@ -1,0 +1,231 @@
+"""The exercises of notebooks 02 and 03 (mrac_lesson/exercises/ex02_canonical_mrac_model.py and
+ex03_adaptive_law_and_proof.py): right answers pass, typical wrong answers fail with a message a student can act
+on, unreadable answers give a message, not a traceback."""
+
+import numpy as np
+import pytest
+
+import mrac_lesson as ml
+from mrac_lesson.dynamics import closed_loop_rhs
+from mrac_lesson.exercises import ex02_canonical_mrac_model as ex02
+from mrac_lesson.exercises import ex03_adaptive_law_and_proof as ex03
+
+NAMES_02 = ["matching_rows", "matching_new_plant", "error_model_rate", "closed_loop_rhs", "unmatchable_entries"]
+NAMES_03 = ["barbalat_conditions", "V_value", "P_by_hand", "sigma_e_coefficients", "gamma_hundredfold",
+            "failed_hypothesis"]
+NAMES = NAMES_02 + NAMES_03
+
+
+def package_rhs(z, r, p):
+    dz = np.empty_like(np.asarray(z, dtype=float))
+    closed_loop_rhs(np.asarray(z, dtype=float), float(r), p, dz)
+    return dz
+
+
+def loop_by_loop_rhs(z, r, p):
+    """The same right-hand side written with explicit loops and lists (another student's style)."""
+    n = len(p.A_p)
+    x, x_m, th = list(z[:n]), list(z[n:2 * n]), list(z[2 * n:])
+    omega = x + [r]
+    u = sum(t * w for t, w in zip(th, omega))
+    sigma = sum((x[i] - x_m[i]) * p.Pb0[i] for i in range(n))
+    x_dot = [sum(p.A_p[i][j] * x[j] for j in range(n)) for i in range(n)]
+    x_m_dot = [sum(p.A_m[i][j] * x_m[j] for j in range(n)) for i in range(n)]
+    x_dot[-1] += p.b_p * u
+    x_m_dot[-1] += p.b_m * r
+    th_dot = [-p.sign_b * sigma * sum(p.Gamma[i][j] * omega[j] for j in range(n + 1)) for i in range(n + 1)]
+    return x_dot + x_m_dot + th_dot
+
+
+RIGHT = {
+    "matching_rows": [[4], 4, (4,), np.array([4])],
+    "matching_new_plant": [[12.0, 10.0, -18.0], (12, 10, -18), ex02.new_plant_theta_star()],
+    "error_model_rate": [[-0.2, -0.32], np.array([-0.2, -0.32]) + 1e-9],
+    "closed_loop_rhs": [package_rhs, loop_by_loop_rhs],
+    "unmatchable_entries": [[(1, 1)], (1, 1), [[1, 1]], np.array([[1, 1]])],
+    "barbalat_conditions": [{"A", "B", "C"}, ["a", "b", "c"], "A, B, C", ("C", "B", "A")],
+    "V_value": [0.289375, np.float64(0.289375), np.array(0.289375), 0.2894],
+    "P_by_hand": [[[7 / 4, 1 / 4], [1 / 4, 3 / 16]], np.array([[1.75, 0.25], [0.25, 0.1875]]),
+                  [[1.75, 0.25], [0.25, 0.18749]]],
+    "sigma_e_coefficients": [[0.25, 0.1875], (1 / 4, 3 / 16)],
+    "gamma_hundredfold": [{"settling": "same", "peak_u": "larger"}, {"settling": "About the same", "peak_u": "more"}],
+    "failed_hypothesis": [{"a": 3, "b": 1, "c": 2, "d": 4, "e": 5}, {"a": 3.0, "b": "1", "c": 2, "d": 4, "e": 5}],
+}
+
+
+def _law(mistake):
+    return ex02._wrong_rhs(law=mistake)
+
+
+#: (exercise, wrong answer, words the message must contain)
+WRONG = [
+    ("matching_rows", [1, 2, 3, 4], "only one row can change"),
+    ("matching_rows", [3], "count from 1"),
+    ("matching_rows", [1], "chain row"),
+    ("matching_new_plant", [-12.0, -10.0, 18.0], "|b_p|"),
+    ("matching_new_plant", [-6.0, -5.0, 9.0], "divide by b_p"),
+    ("matching_new_plant", [-12.0, -10.0, -18.0], "theta_x* has the wrong sign"),
+    ("matching_new_plant", [10.0, 12.0, -18.0], "wrong order"),
+    ("matching_new_plant", [12.0, 10.0, 18.0], "theta_x* is right"),
+    ("error_model_rate", [-0.2, 2.5], "theta_tilde"),
+    ("error_model_rate", [-0.92, -0.32], "only the second row"),
+    ("error_model_rate", [-0.2, 0.04], "multiplied by b_p"),
+    ("error_model_rate", [0.2, -1.12], "x - x_m"),
+    ("closed_loop_rhs", _law("no sign"), "ignores s_b"),
+    ("closed_loop_rhs", _law("|b_p|"), "does not know"),
+    ("closed_loop_rhs", _law("b_p"), "does not know"),
+    ("closed_loop_rhs", _law("sgn b_p"), "p.sign_b"),
+    ("closed_loop_rhs", _law("no Gamma"), "leaves out Gamma"),
+    ("closed_loop_rhs", _law("diagonal Gamma"), "diagonal of Gamma"),
+    ("closed_loop_rhs", ex02._wrong_rhs(error_sign=-1.0), "e = x - x_m"),
+    ("closed_loop_rhs", ex02._wrong_rhs(plant_gain=False), "leaves out b_p"),
+    ("closed_loop_rhs", lambda z, r, p: np.zeros(7), "differ from the package's"),
+    ("unmatchable_entries", [], "refuses this plant"),
+    ("unmatchable_entries", [(2, 1), (2, 2)], "last row"),
+    ("unmatchable_entries", [(1, 1), (1, 2)], "already agree"),
+    ("unmatchable_entries", [(0, 0)], "count rows and columns from 1"),
+    ("barbalat_conditions", {"A", "B"}, "C is needed"),
+    ("barbalat_conditions", {"A", "B", "C", "E"}, "persistent excitation"),
+    ("barbalat_conditions", {"B", "C", "D"}, "A is needed"),
+    ("V_value", -0.123125, "|b_p| belongs"),
+    ("V_value", 0.18625, "weighted by |b_p|"),
+    ("V_value", 11.333125, "Gamma^-1"),
+    ("V_value", 0.57875, "1/2"),
+    ("V_value", 0.083125, "only the tracking part"),
+    ("P_by_hand", [[1.28125, -1.0], [-1.0, 1.125]], "other convention"),
+    ("P_by_hand", [[1.125, 0.125], [0.125, 0.15625]], "Q = I"),
+    ("P_by_hand", [[1.75, 0.5], [0.0, 0.1875]], "the diagonal is right; P must be symmetric"),
+    ("P_by_hand", [[1.0, 0.3], [0.3, 1.0]], "should be zero"),
+    ("P_by_hand", [[1.75, 0.25], [0.25, 0.188]], "rounded too coarsely"),
+    ("V_value", 0.29, "4 significant"),
+    ("sigma_e_coefficients", [1.75, 0.25], "first column"),
+    ("sigma_e_coefficients", [0.125, 0.15625], "Q = I"),
+    ("sigma_e_coefficients", [-1.0, 1.125], "other convention"),
+    ("gamma_hundredfold", {"settling": "shorter", "peak_u": "larger"}, "settling:"),
+    ("gamma_hundredfold", {"settling": "same", "peak_u": "smaller"}, "peak_u:"),
+    ("failed_hypothesis", {"a": 3, "b": 2, "c": 1, "d": 4, "e": 5}, "3 of 5 right"),
+    ("failed_hypothesis", {"a": 5, "b": 1, "c": 2, "d": 4, "e": 5}, "no single s_b"),
+]
+
+UNREADABLE = ["abc", "not an answer", None, 3.0, {"k": 1}, [[1, 2], [3, 4], [5, 6]], (float("nan"), 2), ("x", "y")]
+
+
+def test_each_notebook_registers_its_exercises_from_recall_to_transfer():
+    for prefix, names, notebook in (("02", NAMES_02, "02_canonical_mrac_model"),
+                                    ("03", NAMES_03, "03_adaptive_law_and_proof")):
+        registered = ml.exercises.exercises(prefix)
+        assert [e.name for e in registered] == names
+        assert {e.level for e in registered} == {"recall", "apply", "analyse", "transfer"}
+        assert all(e.notebook == notebook and e.prompt and e.hint for e in registered)
+        order = ["recall", "apply", "analyse", "transfer"]
+        assert [order.index(e.level) for e in registered] == sorted(order.index(e.level) for e in registered)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_right_answers_are_accepted(name):
+    for answer in RIGHT[name]:
+        verdict = ml.exercises.check(name, answer)
+        assert verdict.correct is True, f"{name}: {answer!r} was rejected: {verdict.message}"
+        assert verdict.message
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_registered_wrong_answers_get_a_specific_message(name):
+    exercise = ml.exercises.EXERCISES[name]
+    assert len(exercise.wrong_answers) >= 2
+    for answer in exercise.wrong_answers:
+        verdict = ml.exercises.check(name, answer)
+        assert verdict.correct is False, f"{name}: the wrong answer {answer!r} was accepted"
+        assert "could not be checked" not in verdict.message, f"{name}: {answer!r} read as unreadable"
+
+
+@pytest.mark.parametrize("name, answer, words", WRONG, ids=[f"{w[0]}-{i}" for i, w in enumerate(WRONG)])
+def test_wrong_answers_say_what_is_wrong(name, answer, words):
+    verdict = ml.exercises.check(name, answer)
+    assert verdict.correct is False
+    assert words in verdict.message, verdict.message
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_unreadable_answers_give_a_message_not_a_traceback(name):
+    for answer in UNREADABLE:
+        verdict = ml.exercises.check(name, answer)
+        assert verdict.correct is False, f"{name}: {answer!r} -> {verdict.message}"
+        assert verdict.message and "Traceback" not in verdict.message
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_not_attempted_fails_nothing(name):
+    verdict = ml.exercises.check(name, ...)
+    assert verdict.correct is None and not verdict.attempted
+    assert "replace the ..." in verdict.message
+
+
+def test_a_right_hand_side_that_breaks_is_reported_in_words():
+    def broken(z, r, p):
+        raise NameError("name 'omega' is not defined")
+
+    verdict = ml.exercises.check("closed_loop_rhs", broken)
+    assert verdict.correct is False and "NameError" in verdict.message and "omega" in verdict.message
+    verdict = ml.exercises.check("closed_loop_rhs", lambda z, r, p: [1.0, 2.0])
+    assert verdict.correct is False and "7 numbers" in verdict.message
+    verdict = ml.exercises.check("closed_loop_rhs", lambda z, r, p: None)
+    assert verdict.correct is False and verdict.message
+
+
+def test_the_rhs_checker_does_not_let_the_reader_change_the_state():
+    seen = []
+
+    def mutating(z, r, p):
+        out = package_rhs(z, r, p)
+        z[:] = 0.0
+        seen.append(True)
+        return out
+
+    assert ml.exercises.check("closed_loop_rhs", mutating).correct
+    assert seen
+
+
+def test_the_rhs_loops_cover_the_cases_the_wrong_answers_need():
+    loops = [ml.ClosedLoop(ml.LESSON_EXAMPLE.replace(**changes)) for _, changes in ex02.RHS_LOOPS]
+    assert any(loop.plant.b_p < 0 and loop.sign_b < 0 for loop in loops)        # sign omitted shows
+    assert any(loop.sign_mismatch for loop in loops)                            # plant's sign vs s_b shows
+    assert any(abs(loop.plant.b_p) != 1 and not loop.sign_mismatch for loop in loops)   # |b_p| in the law shows
+    assert any(np.count_nonzero(loop.Gamma - np.diag(np.diag(loop.Gamma))) for loop in loops)  # a full Gamma
+    assert any(loop.order == 3 for loop in loops)
+
+
+def test_the_checkers_follow_the_package():
+    theta = ml.matching_parameters(ml.companion_matrix(ex02.NEW_PLANT["a_p"]), ex02.NEW_PLANT["b_p"],
+                                   ml.companion_matrix(ex02.NEW_PLANT["a_m"]), ex02.NEW_PLANT["b_m"])
+    assert ml.exercises.check("matching_new_plant", theta).correct
+    P = ml.lyapunov_matrix(ml.companion_matrix(ml.LESSON_EXAMPLE.a_m), ex03.P_Q)
+    assert ml.exercises.check("P_by_hand", P).correct
+    assert ml.exercises.check("sigma_e_coefficients", P @ ml.input_vector(2)).correct
+    loop = ex03.v_case_loop()
+    e, tt = np.array(ex03.V_CASE["e"]), np.array(ex03.V_CASE["theta_tilde"])
+    V = 0.5 * e @ loop.P @ e + 0.5 * abs(loop.plant.b_p) * tt @ np.linalg.inv(loop.Gamma) @ tt
+    assert np.isclose(ex03.v_case_value(), V) and ml.exercises.check("V_value", V).correct
+    assert ex02.unmatchable() == [(1, 1)]
+    assert ex03.failed_hypotheses() == {"a": 3, "b": 1, "c": 2, "d": 4, "e": 5}
+
+
+def test_the_02_numeric_checkers_accept_four_significant_digits_as_their_prompts_say():
+    # the prompts say "exact or at least 4 significant digits": 4 digits pass, a 1 % slip does not
+    for name, right in (("matching_new_plant", ex02.new_plant_theta_star()), ("error_model_rate",
+                                                                             ex02.error_rate_at_point())):
+        assert "4 significant digits" in ml.exercises.exercises("02")[[e.name for e in ml.exercises.exercises("02")]
+                                                                      .index(name)].prompt
+        four = np.array([float(f"{v:.4g}") for v in right]) * (1 + 4e-4)
+        assert ml.exercises.check(name, four).correct, f"{name}: {four} (4 significant digits) was rejected"
+        assert not ml.exercises.check(name, right * 1.01).correct, f"{name}: a 1 % error was accepted"
+
+
+def test_the_gamma_exercise_measures_what_its_prompt_says():
+    runs = ex03.gamma_runs()
+    (t10, u10), (t100, u100) = runs[10.0], runs[100.0]
+    assert abs(t100 - t10) <= ex03.SAME_WITHIN * t10 and u100 > u10
+    res = ml.simulate(Gamma=[80.0, 80.0, 50.0])
+    assert ex03.settling_time(res) == pytest.approx(t10)
+    assert ex03.settling_time(res, threshold=10.0) == 0.0
+    assert ex03.settling_time(res, threshold=1e-12) == float("inf")

@@ -1,0 +1,167 @@
+"""The self-checking exercises of 04_wrong_sign and 05_second_order_example.
+
+For each exercise: the worked answer is accepted, every registered typical wrong answer is rejected with a message a
+student can act on, and unreadable input (text, None, the wrong shape) gives a message, never a traceback.
+"""
+
+import numpy as np
+import pytest
+
+import mrac_lesson as ml
+from mrac_lesson.exercises import EXERCISES, check, exercises
+
+NAMES_04 = ["wrong_sign_coefficient", "v_dot_sign", "mirror_symmetry", "blow_up_time"]
+NAMES_05 = ["csv_final_estimate", "steady_state_sum", "rk4_step_limit", "new_example_design"]
+LEVELS = ["recall", "apply", "analyse", "transfer"]
+
+#: A right answer to each exercise, worked the way a student would (not read back from the checker).
+RIGHT = {
+    "wrong_sign_coefficient": -3.0 - abs(-3.0) * (+1.0),
+    "v_dot_sign": +1,
+    "mirror_symmetry": lambda theta_hat: -theta_hat,
+    "blow_up_time": 1.436 / np.sqrt(4),
+    "csv_final_estimate": [0.11074689, -0.47507955, 0.38924899],
+    "steady_state_sum": 1.0 / 2.0,
+    "rk4_step_limit": 0.027,
+    "new_example_design": ([0.75, 2.0, -1.0], [[5 / 4, 1 / 4], [1 / 4, 1 / 4]]),
+}
+
+UNREADABLE = ["banana", None, [1.0, 2.0, 3.0, 4.0, 5.0], {"x": 1}, float("nan")]
+
+
+def test_registered_in_order_with_levels():
+    assert [e.name for e in exercises("04_wrong_sign")] == NAMES_04
+    assert [e.name for e in exercises("05_second_order_example")] == NAMES_05
+    for names in (NAMES_04, NAMES_05):
+        assert [EXERCISES[n].level for n in names] == LEVELS
+
+
+@pytest.mark.parametrize("name", NAMES_04 + NAMES_05)
+def test_right_answer_accepted(name):
+    verdict = check(name, RIGHT[name])
+    assert verdict.correct is True, verdict.message
+    assert verdict.message
+
+
+@pytest.mark.parametrize("name", NAMES_04 + NAMES_05)
+def test_wrong_answers_rejected_with_a_message(name):
+    exercise = EXERCISES[name]
+    assert len(exercise.wrong_answers) >= 2
+    messages = set()
+    for wrong in exercise.wrong_answers:
+        verdict = check(name, wrong)
+        assert verdict.correct is False, f"{name} accepted the typical wrong answer {wrong!r}"
+        assert len(verdict.message) > 20 and "could not be checked" not in verdict.message, verdict.message
+        messages.add(verdict.message)
+    assert len(messages) == len(exercise.wrong_answers), f"{name}: each typical mistake should get its own message"
+
+
+@pytest.mark.parametrize("name", NAMES_04 + NAMES_05)
+@pytest.mark.parametrize("junk", UNREADABLE, ids=repr)
+def test_unreadable_answer_gives_a_message(name, junk):
+    verdict = check(name, junk)
+    assert verdict.correct is False
+    assert verdict.message and "Traceback" not in verdict.message
+
+
+@pytest.mark.parametrize("name", NAMES_04 + NAMES_05)
+def test_not_attempted(name):
+    verdict = check(name, ...)
+    assert verdict.correct is None and not verdict.attempted
+
+
+# -- specific messages: the checker names the mistake ---------------------------------------------------------
+def test_coefficient_messages():
+    assert "RIGHT sign" in check("wrong_sign_coefficient", 0).message
+    assert "|b_p| where the sign belongs" in check("wrong_sign_coefficient", 6).message
+    assert "True/False" in check("wrong_sign_coefficient", True).message
+
+
+def test_coefficient_is_computed_from_a_simulation():
+    from mrac_lesson.exercises.ex04_wrong_sign import mixed_coefficient
+
+    assert mixed_coefficient(-3.0, 1.0) == pytest.approx(-6.0, rel=1e-9)
+    assert mixed_coefficient(2.0, -1.0) == pytest.approx(4.0, rel=1e-9)
+    assert mixed_coefficient(2.0, 1.0) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_v_dot_sign_words_and_values():
+    from mrac_lesson.exercises.ex04_wrong_sign import v_dot_at_state
+
+    v_dot, dissipation, mixed = v_dot_at_state()
+    assert (v_dot, dissipation, mixed) == pytest.approx((0.09, -0.02, 0.11), abs=1e-12)
+    assert check("v_dot_sign", "positive").correct
+    assert check("v_dot_sign", 0.09).correct
+    assert not check("v_dot_sign", "negative").correct
+    assert "only the dissipation" in check("v_dot_sign", -0.02).message
+    assert "sign is right" in check("v_dot_sign", 0.11).message
+
+
+def test_mirror_accepts_a_row_function_and_final_numbers():
+    assert check("mirror_symmetry", lambda th: np.array([-th[0], -th[1], -th[2]])).correct
+    assert check("mirror_symmetry", [-0.11074689, 0.47507955, -0.38924899]).correct
+    assert check("mirror_symmetry", [-0.111, 0.475, -0.389]).correct, "3 decimals, as the task asks, are accepted"
+    assert not check("mirror_symmetry", [-0.11, 0.48, -0.39]).correct, "2 decimals are too coarse"
+    assert "returned None" in check("mirror_symmetry", lambda th: None).message
+    assert "unchanged" in check("mirror_symmetry", lambda th: th).message
+
+
+def test_mirror_premise_holds():
+    from mrac_lesson.exercises.ex04_wrong_sign import mirror_runs
+
+    lesson, mirrored = mirror_runs()
+    assert np.array_equal(lesson.x, mirrored.x)
+    assert np.array_equal(mirrored.theta, -lesson.theta)
+
+
+def test_blow_up_messages():
+    assert "1/Gamma" in check("blow_up_time", 1.436 / 4).message
+    assert "not earlier" in check("blow_up_time", 1.436).message
+    assert not check("blow_up_time", -1).correct
+
+
+def test_csv_messages():
+    assert "matching values" in check("csv_final_estimate", [-1.5, -1.4, 2.0]).message
+    assert "first row" in check("csv_final_estimate", [0, 0, 0]).message
+    res = ml.simulate()
+    shifted = [res.e[-1, 0], res.e[-1, 1], res.theta[-1, 0]]
+    assert "columns e1, e2, theta_x1" in check("csv_final_estimate", shifted).message
+    assert check("csv_final_estimate", np.round(res.final_theta, 4)).correct, "4 decimals are enough (atol 5e-5)"
+    assert "fields 7, 8, 9" in check("csv_final_estimate", [1.0, 2.0, 3.0]).message
+
+
+def test_steady_sum_messages():
+    assert "divide by b_p" in check("steady_state_sum", 1.0).message
+    assert "theta_r*" in check("steady_state_sum", 2.0).message
+
+
+def test_step_limit_uses_status_and_h_rho():
+    from mrac_lesson.exercises.ex05_second_order_example import step_limit, step_limit_run
+
+    limit = step_limit()
+    assert 0.02 < limit < 0.035
+    assert step_limit_run(round(0.8 * limit, 6)).status == 0
+    assert step_limit_run(round(1.2 * limit, 6)).status == 2
+    assert "room to spare" in check("rk4_step_limit", 0.002).message
+    assert "past the limit" in check("rk4_step_limit", 0.12).message
+    assert "positive" in check("rk4_step_limit", 0).message
+
+
+def test_design_messages():
+    P = [[1.25, 0.25], [0.25, 0.25]]
+    assert "|b_p|" in check("new_example_design", ([-0.75, -2.0, 1.0], P)).message
+    assert "lesson's P" in check("new_example_design", ([0.75, 2.0, -1.0], [[9 / 8, 1 / 8], [1 / 8, 5 / 32]])).message
+    assert "transpose" in check("new_example_design", ([0.75, 2.0, -1.0], [[1.0, -0.5], [-0.5, 0.5]])).message
+    assert "symmetric" in check("new_example_design", ([0.75, 2.0, -1.0], [[1.25, 0.25], [0.2, 0.25]])).message
+    assert "diagonal is right" in check("new_example_design", ([0.75, 2.0, -1.0], [[1.25, 0.3], [0.3, 0.25]])).message
+    assert check("new_example_design", {"theta_star": [0.75, 2, -1], "P": P}).correct
+    assert "keys" in check("new_example_design", {"P": P}).message
+
+
+def test_design_is_computed_by_the_package():
+    from mrac_lesson.exercises.ex05_second_order_example import new_example_design
+
+    theta, P = new_example_design()
+    A_m = ml.companion_matrix((2.0, 3.0))
+    assert np.allclose(A_m.T @ P + P @ A_m, -np.eye(2))
+    assert np.allclose(ml.companion_matrix((0.5, -1.0)) + (-2.0) * np.outer([0, 1], theta[:2]), A_m)
