@@ -46,7 +46,7 @@ __all__ = ["SimulationResult", "simulate_loop", "simulate", "SOLVERS", "DEFAULT_
 RK45_RTOL = 1e-8
 RK45_ATOL = 1e-10
 #: Most steps an adaptive run may take before it stops with ``status = -1``.
-RK45_MAX_STEPS = 50_000
+RK45_MAX_STEPS = 20_000
 #: Largest ``h rho`` (step times the loop's fastest rate along the run) for which RK4's numbers are trusted.
 H_RHO_LIMIT = 0.5
 
