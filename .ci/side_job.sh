@@ -51,9 +51,11 @@ step "$py" -m pip check
 install_s=$((SECONDS - t0))
 
 t0=$SECONDS
-# (the read-only install test builds a wheel and compiles cold twice: the full run has it)
-timeout 1200 "$py" -m pytest tests --ignore=tests/test_browser.py --ignore=tests/test_notebooks_fresh.py \
-    --ignore=tests/test_readonly_install.py -p no:cacheprovider 2>&1 | tee "$dir/pytest.log"
+# (the read-only and shared-install tests build a wheel, compile cold and run the notebooks; the browser
+# tests need chromium: the full run has them all)
+timeout 1200 "$py" -m pytest tests --ignore=tests/test_browser.py --ignore=tests/test_voila.py \
+    --ignore=tests/test_notebooks_fresh.py --ignore=tests/test_readonly_install.py \
+    --ignore=tests/test_shared_install.py -p no:cacheprovider 2>&1 | tee "$dir/pytest.log"
 rc=${PIPESTATUS[0]}
 test_s=$((SECONDS - t0))
 summary=$(grep -E '^=+ .*(passed|failed|error|no tests ran).* =+$' "$dir/pytest.log" | tail -n 1)

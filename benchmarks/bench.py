@@ -75,6 +75,7 @@ def main():
     z0 = spec.initial_state()
     steps, h = spec.steps, spec.h
     r_grid = sample_reference(spec.command(), np.linspace(0.0, spec.t_final, 2 * steps + 1))
+    d_grid = np.zeros_like(r_grid)  # no disturbance
     out = np.empty((steps + 1, z0.size))
     step = spec.command()
 
@@ -83,11 +84,11 @@ def main():
                               z0[:spec.order], step.at, t_final=spec.t_final, dt=spec.dt)
 
     # the baseline and the compiled loop compute the same trajectory (tests/test_oracle.py checks it to 1e-12)
-    rk4_run(z0, r_grid, 1.0, h, steps, loop.params, spec.bound, out)
+    rk4_run(z0, r_grid, 1.0, d_grid, h, steps, loop.params, spec.bound, np.inf, out)
     assert np.max(np.abs(baseline()[1] - out)) < 1e-12
 
     t_numpy = median_time(baseline, 5)
-    t_loop = median_time(lambda: rk4_run(z0, r_grid, 1.0, h, steps, loop.params, spec.bound, out), 200)
+    t_loop = median_time(lambda: rk4_run(z0, r_grid, 1.0, d_grid, h, steps, loop.params, spec.bound, np.inf, out), 200)
     t_sim = median_time(mrac_lesson.simulate, 50)
     sweeps = {}
     for runs, repeat in ((1000, 5), (10_000, 3)):

@@ -44,7 +44,8 @@ from .systems import (CanonicalPlant, ReferenceModel, SignDefiniteSet, canonical
 
 __version__ = "0.1.0"
 
-_SUBMODULES = {"explorer", "monitoring", "plotting", "exercises", "diagram", "plain_loop"}
+_SUBMODULES = {"explorer", "monitoring", "plotting", "exercises", "diagram", "plain_loop", "sweeps", "excitation",
+               "violations", "cross_check", "notebook_copies"}
 
 
 def __getattr__(name):

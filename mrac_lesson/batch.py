@@ -27,14 +27,15 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 from .design import matching_parameters
-from .dynamics import BATCH_STATS, STOP_OK, BatchParams, announce_compile, rk4_batch
+from .dynamics import BATCH_PER_RUN, BATCH_STATS, STOP_OK, BatchParams, announce_compile, rk4_batch
 from .errors import MRACInputError
 from .references import as_reference, sample_reference
-from .simulation import (H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, finite_bound, status_of,
-                         stop_reason)
+from .simulation import (H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, disturbance_samples,
+                         finite_bound, status_of, stop_reason)
 from .spec import FIELDS, LoopSpec, check_keywords, spec_from
 from .systems import companion_matrix
-from .validation import as_finite_scalar, as_finite_vector, as_gain, as_sign, as_spd_matrix, short_repr
+from .validation import (as_finite_scalar, as_finite_vector, as_gain, as_positive_scalar, as_sign, as_spd_matrix,
+                         short_repr)
 from .values import ArrayValue, read_only
 
 __all__ = ["BatchResult", "simulate_batch", "SWEEPABLE"]
@@ -42,7 +43,7 @@ __all__ = ["BatchResult", "simulate_batch", "SWEEPABLE"]
 #: Settings that may differ from run to run, with the rule that checks one run's value.
 SWEEPABLE = ("a_p", "b_p", "sign_b", "Gamma", "x0", "xm0", "theta0", "ref_amplitude")
 #: Runs per chunk between progress reports.
-CHUNK = 2000
+CHUNK = 500
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,6 +71,11 @@ class BatchResult(ArrayValue):
         ``||e||`` at the last kept sample, ``max |e_i|``, ``max |u|`` and the largest ``h rho`` of each run.
     theta_star : (N, n + 1) ndarray
         Matching parameters of each run.
+    t_settle : (N,) ndarray
+        Settling time: from it on ``max_i |e_i| <= settle_tol`` for the rest of the run (0 if always;
+        ``nan`` if the run did not finish, or its last sample is still outside).
+    settle_tol : float
+        The tolerance of ``t_settle``.
     """
 
     spec: LoopSpec
@@ -88,6 +94,8 @@ class BatchResult(ArrayValue):
     peak_u: np.ndarray
     h_rho: np.ndarray
     theta_star: np.ndarray
+    t_settle: np.ndarray
+    settle_tol: float
 
     @property
     def runs(self) -> int:
@@ -99,7 +107,7 @@ class BatchResult(ArrayValue):
 
     @property
     def final_theta(self) -> np.ndarray:
-        return self.z_final[:, 2 * self.n:]
+        return self.z_final[:, 2 * self.n: 3 * self.n + 1]
 
     @property
     def success(self) -> np.ndarray:
@@ -168,7 +176,8 @@ def _progress_printer(total, stream):
     return report
 
 
-def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) -> BatchResult:
+def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: float = 0.02,
+                   **columns) -> BatchResult:
     """Run the RK4 loop once per row of ``columns``, in parallel (the lesson's integrator, one run per setting).
 
     Parameters
@@ -178,6 +187,8 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     progress : None, bool or callable
         ``None`` (default): a progress bar on stderr when the sweep takes longer than a second.
         ``False``: none. A callable is called as ``progress(done, total)`` after each chunk of runs.
+    settle_tol : float
+        Tolerance of the settling time ``t_settle`` (on ``max_i |e_i|``, state units; default 0.02).
     **columns
         One sequence per swept setting, all of the same length N: any of ``a_p, b_p, sign_b, Gamma, x0,
         xm0, theta0, ref_amplitude``. ``Gamma`` items may be diagonals or full matrices.
@@ -203,6 +214,7 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
         raise MRACInputError("solver", "sweeps use the fixed-step RK4; simulate one case with solver='rk45'")
     if not columns:
         raise MRACInputError("columns", "a sweep needs at least one swept setting, e.g. b_p=[0.5, 1, 2]")
+    settle_tol = as_positive_scalar(settle_tol, "settle_tol")
     lengths = {}
     for name, values in columns.items():
         try:
@@ -231,7 +243,7 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
             checked[name] = checked[name].reshape((runs,) + shape)
     bound = finite_bound(spec.bound)
     z0_one = spec.initial_state()
-    z0 = np.ascontiguousarray(np.broadcast_to(z0_one, (runs, z0_one.size)))
+    z0 = np.tile(z0_one, (runs, 1))  # a writable copy (broadcast_to of one run would be a read-only view)
     for name, cols in (("x0", slice(0, n)), ("xm0", slice(n, 2 * n)), ("theta0", slice(2 * n, 3 * n + 1))):
         if name in checked:
             if np.max(np.abs(checked[name])) > bound:
@@ -248,23 +260,29 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     steps = spec.steps
     t = spec.time_grid()
     # the command at unit amplitude, scaled by each run's ref_amplitude (the spec's, unless it is swept)
-    r_unit = sample_reference(as_reference(spec.reference, 1.0, spec.ref_frequency),
-                              np.linspace(0.0, t[-1], 2 * steps + 1))
+    half_grid = np.linspace(0.0, t[-1], 2 * steps + 1)
+    r_unit = sample_reference(as_reference(spec.reference, 1.0, spec.ref_frequency), half_grid)
+    d_grid = disturbance_samples(spec, half_grid)
     batch = BatchParams(np.ascontiguousarray(A_p), np.ascontiguousarray(b_p), np.ascontiguousarray(loop.model.A_m),
                         float(spec.b_m), np.ascontiguousarray(loop.Pb0), np.ascontiguousarray(Gamma),
-                        np.ascontiguousarray(sign_b), np.ascontiguousarray(amplitude))
+                        np.ascontiguousarray(sign_b), np.ascontiguousarray(amplitude), loop.params.u_max,
+                        loop.params.tau_a, loop.params.order_tag)
     z_final, z_rejected = np.empty_like(z0), np.empty_like(z0)
     stats = np.empty((runs, len(BATCH_STATS)))
+    # one step of one run first: compiles (or loads) the kernel for these types, so that the progress bar
+    # measures the sweep, not the compiler
+    done = announce_compile(rk4_batch, "the sweep kernel")
+    warm = batch._replace(**{name: getattr(batch, name)[:1] for name in BATCH_PER_RUN})
+    rk4_batch(z0[:1], r_unit[:3], d_grid[:3], spec.h, 1, warm, bound, settle_tol, np.empty_like(z0[:1]),
+              np.empty_like(z0[:1]), np.empty_like(stats[:1]))
+    done()
     report = progress if callable(progress) else (
         _progress_printer(runs, sys.stderr) if progress is None or progress is True else None)
-    done = announce_compile(rk4_batch, "the sweep kernel")
     for lo in range(0, runs, CHUNK):
         hi = min(runs, lo + CHUNK)
-        part = BatchParams(*(field[lo:hi] if index in (0, 1, 5, 6, 7) else field
-                             for index, field in enumerate(batch)))
-        rk4_batch(z0[lo:hi], r_unit, spec.h, steps, part, bound, z_final[lo:hi], z_rejected[lo:hi], stats[lo:hi])
-        if lo == 0:
-            done()
+        part = batch._replace(**{name: getattr(batch, name)[lo:hi] for name in BATCH_PER_RUN})
+        rk4_batch(z0[lo:hi], r_unit, d_grid, spec.h, steps, part, bound, settle_tol, z_final[lo:hi],
+                  z_rejected[lo:hi], stats[lo:hi])
         if report is not None:
             if callable(progress):
                 progress(hi, runs)
@@ -278,19 +296,28 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, **columns) ->
     # stop_reason() on the sample the kernel rejected
     status = np.where(h_rho > H_RHO_LIMIT, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS)
     frozen = {name: read_only(checked[name]) for name in columns}  # each run's value, as checked
-    for j in np.flatnonzero(stopped):
+    mismatch = sign_b != np.sign(b_p)
+    # a stop of a wrong-sign run, or one met with a trusted step, is what the kernel says (stop_reason()'s
+    # first rule); only a right-sign stop with a large h rho needs the run's V, hence its loop
+    status[stopped & (mismatch | ~(h_rho > H_RHO_LIMIT))] = STATUS_DIVERGED
+    for j in np.flatnonzero(stopped & ~mismatch & (h_rho > H_RHO_LIMIT)):
         run = ClosedLoop(spec.replace(**{name: _plain(values[j]) for name, values in frozen.items()}))
         reason = stop_reason(run, code[j], z0[j], z_rejected[j], r_unit[0] * amplitude[j],
                              r_unit[min(2 * n_kept[j], 2 * steps)] * amplitude[j], h_rho[j])
         status[j] = status_of(reason)
     t_stop = np.where(stopped, t[np.minimum(n_kept, steps)], np.nan)
     e_final = z_final[:, :n] - z_final[:, n:2 * n]
+    last_over = outputs["last_over"].astype(np.int64)
+    settled = ~stopped & (last_over < steps)
+    t_settle = np.where(settled, t[np.clip(last_over + 1, 0, steps)], np.nan)
+    t_settle[settled & (last_over < 0)] = 0.0
     return BatchResult(spec, frozen, *(read_only(a) for a in (
         b_p, sign_b, amplitude, Gamma, A_p, z0, status, t_stop, z_final, np.linalg.norm(e_final, axis=1),
-        outputs["peak_e"], outputs["peak_u"], h_rho, theta_star)))
+        outputs["peak_e"], outputs["peak_u"], h_rho, theta_star, t_settle)), settle_tol)
 
 
 simulate_batch.__signature__ = inspect.Signature(
     [inspect.Parameter("spec", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
-     inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)]
+     inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None),
+     inspect.Parameter("settle_tol", inspect.Parameter.KEYWORD_ONLY, default=0.02)]
     + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=None) for name in SWEEPABLE])

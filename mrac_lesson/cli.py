@@ -9,6 +9,13 @@ samples up to the divergence is still written); 2 bad input or an unwritable
 output; 3 a result the integrator cannot vouch for (step too large, adaptive
 solver failed or out of steps); 130 interrupted. Files are replaced only once
 they are complete.
+
+``mrac-lesson notebooks DEST [--force] [--list]`` copies the notebook suite
+into a folder of the student's (a shared classroom install,
+:mod:`mrac_lesson.notebook_copies`). Exit status: 0 copied (or up to date); 1
+refused, because files in ``DEST`` were changed by the student (one line each,
+nothing written; ``--force`` replaces them); 2 bad input (``DEST`` missing, a
+file, or not writable); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -26,9 +33,11 @@ from .references import REFERENCE_KINDS
 from .simulation import STATUS_DIVERGED, STATUS_SUCCESS, simulate
 from .spec import FIELDS, LESSON_EXAMPLE, SOLVERS
 
-__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_DIVERGED", "EXIT_BAD_INPUT", "EXIT_UNTRUSTED"]
+__all__ = ["main", "build_parser", "build_notebooks_parser", "EXIT_OK", "EXIT_DIVERGED", "EXIT_BAD_INPUT", "EXIT_UNTRUSTED"]
 
 EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_UNTRUSTED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+#: ``notebooks DEST``: refused because the student changed files in DEST (nothing written).
+EXIT_REFUSED = 1
 PROG = "mrac_lesson"
 
 #: What each setting means, for --help (the defaults come from LESSON_EXAMPLE).
@@ -50,6 +59,9 @@ HELP = {
     "ref_amplitude": "amplitude of r",
     "ref_frequency": "frequency of r in Hz (periodic commands)",
     "bound": "stop when a state exceeds this magnitude",
+    "disturbance": "constant input disturbance d added to what the plant receives (beyond the theorem)",
+    "u_max": "actuator limit: the plant receives clip(u, -u_max, u_max) (beyond the theorem)",
+    "tau_a": "time constant in s of an unmodeled first-order actuator lag (beyond the theorem)",
 }
 VECTORS = ("a_p", "a_m", "Gamma", "Q", "x0", "xm0", "theta0")
 #: A negative number in any float spelling (-4e-1, -2E0, -.5, -inf), so that it is read as a value, not an option.
@@ -64,7 +76,7 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message):
-        self.exit(EXIT_BAD_INPUT, f"{PROG}: error: {message}\n")
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
 def _default_text(name) -> str:
@@ -75,6 +87,8 @@ def _default_text(name) -> str:
         return "identity"
     if name == "x0" and value is None:
         return " ".join(f"{v:g}" for v in LESSON_EXAMPLE.initial_state()[:LESSON_EXAMPLE.order])
+    if value is None and name in ("disturbance", "u_max", "tau_a"):
+        return "off"
     if value is None:
         return "zero"
     if isinstance(value, tuple):
@@ -85,7 +99,9 @@ def _default_text(name) -> str:
 def build_parser() -> argparse.ArgumentParser:
     """The parser: output options, then one option per :class:`LoopSpec` setting."""
     p = _Parser(prog=PROG, description="Simulate sign-corrected MRAC (defaults: the lesson's second-order example).",
-                argument_default=argparse.SUPPRESS, allow_abbrev=False)
+                argument_default=argparse.SUPPRESS, allow_abbrev=False,
+                epilog=f"To copy the notebook suite into a folder of your own: {PROG} notebooks DEST "
+                       f"(see {PROG} notebooks --help).")
     out = p.add_argument_group("output")
     out.add_argument("--csv", metavar="PATH", default="mrac_lesson.csv", help="CSV file (default: %(default)s)")
     out.add_argument("--plots", metavar="DIR", default=".", help="folder for the two PNG figures (default: .)")
@@ -131,7 +147,75 @@ def main(argv=None) -> int:
         return EXIT_INTERRUPTED
 
 
+def _notebooks_prog() -> str:
+    """``mrac-lesson notebooks`` when run as the installed command, else ``mrac_lesson notebooks``."""
+    return ("mrac-lesson" if Path(sys.argv[0]).name == "mrac-lesson" else PROG) + " notebooks"
+
+
+def build_notebooks_parser() -> argparse.ArgumentParser:
+    """The parser of ``notebooks DEST [--force] [--list]``."""
+    p = _Parser(prog=_notebooks_prog(), allow_abbrev=False,
+                description="Copy the notebook suite (with its outputs, the images, the instructor's guide and the "
+                            "app view's voila.json) into DEST, a folder of your own. Copying again updates the files "
+                            "you have not changed and refuses, naming them, the files you changed.",
+                epilog="Exit status: 0 copied or already up to date; 1 refused (files you changed; nothing was "
+                       "written); 2 bad input (no DEST, DEST is a file or not writable).")
+    p.add_argument("dest", metavar="DEST", nargs="?", help="the folder to copy into (made if missing), "
+                                                           "for instance ~/mrac-lesson")
+    p.add_argument("--force", action="store_true", help="also replace the files you changed since they were "
+                                                        "copied (your changes to them are lost)")
+    p.add_argument("--list", action="store_true", help="write nothing: list the files that ship and, with DEST, "
+                                                       "what a copy would do to each")
+    return p
+
+
+_STATE_TEXT = {"new": "new", "update": "would be updated", "current": "up to date",
+               "changed": "changed by you (kept; --force replaces it)"}
+
+
+def _notebooks_main(argv) -> int:
+    from .notebook_copies import CopyRefused, copy_notebooks, notebook_source, plan_copy, shipped_files
+
+    args = build_notebooks_parser().parse_args(argv)
+    prog = _notebooks_prog()
+    try:
+        if args.list:
+            if args.dest is None:
+                source = notebook_source()
+                print(f"The suite ships {len(shipped_files(source))} files (from {source}):")
+                for rel in shipped_files(source):
+                    print(f"  {rel}")
+                return EXIT_OK
+            plan = plan_copy(args.dest)
+            print(f"A copy into {plan.dest.resolve()} would do:")
+            for rel in sorted(plan.hashes):
+                print(f"  {rel}: {_STATE_TEXT[plan.state(rel)]}")
+            return EXIT_OK
+        if args.dest is None:
+            print(f"{prog}: error: name the folder to copy into, for instance: {prog} ~/mrac-lesson", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        plan = copy_notebooks(args.dest, force=args.force)
+    except CopyRefused as exc:
+        for line in exc.problems:
+            print(f"{prog}: {line}", file=sys.stderr)
+        return EXIT_REFUSED if exc.students_changes else EXIT_BAD_INPUT
+    dest = plan.dest.resolve()
+    replaced = f", {len(plan.replaced)} changed by you replaced (--force)" if plan.replaced else ""
+    print(f"Notebooks in {dest}: {len(plan.new)} new, {len(plan.update)} updated{replaced}, "
+          f"{len(plan.current)} already up to date.")
+    names = sorted(plan.hashes)
+    if "00_index.ipynb" in names:
+        print(f"Start with:   jupyter lab {dest / '00_index.ipynb'}")
+    explorer = next((rel for rel in names if rel.endswith(".ipynb") and "explorer" in rel), None)
+    if explorer:
+        print(f"The app view: cd {dest} && voila {explorer}")
+    return EXIT_OK
+
+
 def _main(argv) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] == "notebooks":
+        return _notebooks_main(argv[1:])
     args = vars(build_parser().parse_args(argv))
     csv_path = Path(args.pop("csv"))
     plots_dir = Path(args.pop("plots"))

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .design import lyapunov_matrix, matching_parameters
-from .dynamics import LoopParams
+from .dynamics import LoopParams, order_tag
 from .spec import LoopSpec, spec_from
 from .systems import CanonicalPlant, ReferenceModel, input_vector
 from .values import ArrayValue
@@ -77,7 +77,8 @@ class ClosedLoop:
     def __post_init__(self):
         spec = spec_from(self.spec)
         object.__setattr__(self, "spec", spec)
-        design = _design(spec.a_p, spec.b_p, spec.a_m, spec.b_m, spec.sign_b, spec.Gamma, spec.Q)
+        design = _design(spec.a_p, spec.b_p, spec.a_m, spec.b_m, spec.sign_b, spec.Gamma, spec.Q, spec.u_max,
+                         spec.tau_a)
         for name, value in zip(("plant", "model", "controller", "P", "Pb0", "theta_star", "params"), design):
             object.__setattr__(self, name, value)
 
@@ -88,7 +89,7 @@ class ClosedLoop:
 
     @property
     def order(self) -> int:
-        """Plant order ``n``; the augmented state has ``3n + 1`` entries."""
+        """Plant order ``n``; the augmented state has ``3n + 1`` entries (``spec.state_size``)."""
         return self.spec.order
 
     @property
@@ -115,7 +116,7 @@ class ClosedLoop:
 
 
 @functools.lru_cache(maxsize=256)
-def _design(a_p, b_p, a_m, b_m, sign_b, Gamma, Q):
+def _design(a_p, b_p, a_m, b_m, sign_b, Gamma, Q, u_max=None, tau_a=None):
     """Plant, model, controller, ``P``, ``P b0``, ``theta*`` and the kernel parameters of one loop.
 
     Solved once per distinct loop and kept (the objects are immutable): an explorer that returns to a
@@ -130,7 +131,8 @@ def _design(a_p, b_p, a_m, b_m, sign_b, Gamma, Q):
     Pb0 = _frozen(P @ input_vector(n))
     theta_star = _frozen(matching_parameters(plant.A_p, plant.b_p, model.A_m, model.b_m))
     params = LoopParams(_frozen(plant.A_p), plant.b_p, _frozen(model.A_m), model.b_m, Pb0, controller.Gamma,
-                        controller.sign_b)
+                        controller.sign_b, float("inf") if u_max is None else float(u_max),
+                        None if tau_a is None else float(tau_a), order_tag(n))
     return plant, model, controller, P, Pb0, theta_star, params
 
 

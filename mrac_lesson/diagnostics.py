@@ -9,7 +9,10 @@ For a trajectory ``z(t)`` of the closed loop :func:`compute_diagnostics` returns
 * the dissipation term ``-1/2 e^T Q e`` and the mixed term
   ``(b_p - |b_p| s_b) sigma_e theta_tilde^T omega``, so that
   ``V_dot = dissipation + mixed`` can be checked: the mixed term's coefficient
-  is zero for the right sign and ``2 b_p`` for the wrong one.
+  is zero for the right sign and ``2 b_p`` for the wrong one;
+* with a violation of ``12_beyond_the_theorem`` switched on (disturbance,
+  saturation, actuator lag), the input the plant receives ``u_p`` and the one
+  extra term ``b_p sigma_e (u_p - u)``: ``V_dot = dissipation + mixed + extra``.
 
 The simulator knows ``b_p``; the controller never reads ``|b_p|``.
 """
@@ -40,9 +43,11 @@ class Diagnostics(ArrayValue):
     dissipation: np.ndarray
     mixed_term: np.ndarray
     z_dot: np.ndarray
+    u_p: np.ndarray
+    extra_term: np.ndarray
 
 
-def compute_diagnostics(z, r, loop) -> Diagnostics:
+def compute_diagnostics(z, r, loop, d=None) -> Diagnostics:
     """Evaluate the proof's signals along ``z`` (samples by rows) with commands ``r``.
 
     ``V_dot`` is ``grad V . z_dot`` with ``dV/dx = P e``, ``dV/dx_m = -P e`` and
@@ -54,26 +59,30 @@ def compute_diagnostics(z, r, loop) -> Diagnostics:
 
     Parameters
     ----------
-    z : (N, 3n + 1) ndarray
+    z : (N, 3n + 1) ndarray (3n + 2 with an actuator lag)
         Trajectory of the augmented state.
     r : (N,) ndarray
         Reference at the sample times.
+    d : (N,) ndarray, optional
+        Input disturbance at the sample times (default: none).
     loop : ClosedLoop
         The loop that produced ``z`` (gives ``P``, ``Q``, ``Gamma``, ``theta*``, ``b_p``).
     """
     z = np.ascontiguousarray(z, dtype=float)
     r = np.ascontiguousarray(r, dtype=float)
     N, n = z.shape[0], loop.order
+    d = np.zeros(N) if d is None else np.ascontiguousarray(d, dtype=float)
     out = DiagnosticBuffers(z_dot=np.empty_like(z), u=np.empty(N), sigma_e=np.empty(N),
                             theta_tilde=np.empty((N, n + 1)), V=np.empty(N), V_dot=np.empty(N),
-                            dissipation=np.empty(N), mixed_term=np.empty(N))
+                            dissipation=np.empty(N), mixed_term=np.empty(N), u_p=np.empty(N),
+                            extra_term=np.empty(N))
     done = announce_compile(lyapunov_terms_along, "the Lyapunov diagnostics")
     with np.errstate(all="ignore"):
-        lyapunov_terms_along(z, r, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star, out)
+        lyapunov_terms_along(z, r, d, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star, out)
     done()
     finite_state = np.all(np.isfinite(z), axis=1)
     overflow = False
-    for name in ("V", "V_dot", "dissipation", "mixed_term", "u", "sigma_e"):
+    for name in ("V", "V_dot", "dissipation", "mixed_term", "u", "sigma_e", "u_p", "extra_term"):
         values = getattr(out, name)
         bad = finite_state & ~np.isfinite(values)
         if bad.any():

@@ -13,6 +13,10 @@ the controller's gains. The package never touches pyplot::
     fig, ax = plt.subplots(figsize=(10, 5.2))
     diagram = ml.diagram.draw_block_diagram(ax)
     sorted(diagram.blocks)    # ['adaptive law', 'controller', 'error', 'filtered error', 'plant', 'reference model']
+
+:func:`draw_block_wiring` draws the same loop as :mod:`mrac_lesson.block_diagram`
+wires it with python-control: its blocks and the named signals ``ct.interconnect``
+joins (``09_five_environments``).
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ from matplotlib.patches import Circle, FancyBboxPatch
 
 from .validation import as_sign
 
-__all__ = ["BlockDiagram", "draw_block_diagram", "BLOCKS", "SIGNALS"]
+__all__ = ["BlockDiagram", "draw_block_diagram", "BLOCKS", "SIGNALS", "BlockWiring", "draw_block_wiring",
+           "WIRING_BLOCKS", "WIRING_SIGNALS"]
 
 #: The blocks the diagram draws, by name.
 BLOCKS = ("reference model", "controller", "plant", "error", "filtered error", "adaptive law")
@@ -183,3 +188,122 @@ def draw_block_diagram(ax, sign_b=None) -> BlockDiagram:
     wire("theta_hat", [(2.85, 0.85), (2.3, 0.85), (2.3, 2.55)])
     label("theta_hat", (2.2, 1.2), r"$\hat\theta$", ha="right", va="center")
     return diagram
+
+
+# ---- the python-control wiring (09_five_environments) ---------------------------------------------------------
+
+#: The blocks of :mod:`mrac_lesson.block_diagram`, as :func:`draw_block_wiring` draws them.
+WIRING_BLOCKS = ("plant", "reference_model", "adaptive_law", "controller", "error")
+#: The signals that connect them (the names given to ``ct.interconnect``).
+WIRING_SIGNALS = ("r", "u", "x", "x_m", "e", "theta_hat")
+
+_WIRING_COLOURS = {"reference_model": "#dbe9f6", "controller": "#fde9d2", "plant": "#e3f1dc",
+                   "error": "#ffffff", "adaptive_law": "#f9dede"}
+
+
+@dataclass(frozen=True)
+class BlockWiring(BlockDiagram):
+    """The artists :func:`draw_block_wiring` drew, and the connections they show.
+
+    Attributes
+    ----------
+    sources : dict of str to str
+        For each signal of :data:`WIRING_SIGNALS`, the block whose output it is (``'input'`` for ``r``).
+    destinations : dict of str to tuple of str
+        For each signal, the blocks whose input it is, as the arrows of the figure show them.
+    """
+
+    sources: dict = field(default_factory=dict)
+    destinations: dict = field(default_factory=dict)
+
+
+def draw_block_wiring(ax) -> BlockWiring:
+    """Draw the loop as :mod:`mrac_lesson.block_diagram` wires it with python-control, on ``ax``.
+
+    Five blocks, each labelled with its name in the interconnected system and
+    the python-control object it is (``ct.ss``, ``ct.summing_junction``,
+    ``ct.nlsys``), and the six signals ``r, u, x, x_m, e, theta_hat`` that
+    ``ct.interconnect`` joins by name (``09_five_environments``). ``b_p``
+    appears in the plant block only.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Axes owned by the caller; the figure fills it (limits 0-10 by 0-6, no ticks, equal aspect).
+
+    Returns
+    -------
+    BlockWiring
+        The patches, texts and wires drawn, by name, and which block each signal leaves and enters.
+    """
+    wiring = BlockWiring()
+    ax.set_xlim(0.0, 10.0)
+    ax.set_ylim(0.0, 6.0)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+    layout = {  # name -> (centre x, centre y, width, height, text)
+        "reference_model": (5.2, 5.15, 3.4, 1.0,
+                            "reference_model: ct.ss\n" + r"$\dot x_m = A_m x_m + b_m b_0 r$"),
+        "controller": (2.4, 3.1, 2.2, 1.1, "controller: ct.nlsys\n(static)  " + r"$u = \hat\theta^T\omega$"),
+        "plant": (5.7, 3.1, 2.6, 1.1, "plant: ct.ss\n" + r"$\dot x = A_p x + b_p b_0 u$"),
+        "error": (8.7, 3.1, 1.9, 1.2, "error:\nct.summing_junction\n" + r"$e = x - x_m$"),
+        "adaptive_law": (5.7, 0.85, 4.2, 1.1, r"adaptive_law: ct.nlsys, state $\hat\theta$" + "\n"
+                         + r"$\dot{\hat\theta} = -s_b\Gamma\omega\sigma_e,\ \sigma_e = e^T P b_0$"),
+    }
+    for name, (cx, cy, w, h, text) in layout.items():
+        patch = FancyBboxPatch((cx - w / 2, cy - h / 2), w, h, facecolor=_WIRING_COLOURS[name], edgecolor="0.2",
+                               **_BLOCK_STYLE)
+        ax.add_patch(patch)
+        wiring.blocks[name] = patch
+        wiring.block_text[name] = ax.text(cx, cy, text, ha="center", va="center", fontsize=8.5, linespacing=1.4)
+
+    def wire(signal, points, into=None, dot_at=None):
+        """A polyline through ``points`` with an arrowhead into block ``into`` (``None``: ends on another wire)."""
+        artists = wiring.signals.setdefault(signal, [])
+        xs, ys = zip(*points)
+        if len(points) > 2:
+            artists += ax.plot(xs[:-1], ys[:-1], color="0.15", lw=1.2, solid_capstyle="butt")
+        artists.append(ax.annotate("", xy=points[-1], xytext=points[-2],
+                                   arrowprops=dict(arrowstyle="-|>" if into else "-", color="0.15", lw=1.2,
+                                                   shrinkA=0, shrinkB=0, mutation_scale=12)))
+        if dot_at is not None:
+            artists += ax.plot(*dot_at, "o", color="0.15", ms=3.5)
+        if into is not None:
+            wiring.destinations[signal] = wiring.destinations.get(signal, ()) + (into,)
+
+    def label(signal, xy, **kw):
+        text = {"r": "$r$", "u": "$u$", "x": "$x$", "x_m": "$x_m$", "e": "$e$", "theta_hat": r"$\hat\theta$"}[signal]
+        wiring.signal_labels[signal] = ax.text(*xy, text, fontsize=11, color="#17407a", **kw)
+
+    # r: the interconnected system's input, to the model, the controller and the law
+    ax.text(0.15, 4.2, "input", ha="left", va="top", fontsize=7.5, color="0.35")
+    wire("r", [(0.15, 4.3), (0.8, 4.3), (0.8, 5.15), (3.5, 5.15)], into="reference_model", dot_at=(0.8, 4.3))
+    wire("r", [(0.8, 4.3), (0.8, 3.4), (1.3, 3.4)], into="controller", dot_at=(0.8, 3.4))
+    wire("r", [(0.8, 3.4), (0.8, 1.15), (3.6, 1.15)], into="adaptive_law")
+    label("r", (0.3, 4.37), va="bottom")
+    # u: controller -> plant
+    wire("u", [(3.5, 3.1), (4.4, 3.1)], into="plant")
+    label("u", (3.85, 3.17), va="bottom")
+    # x: plant -> error, back to the controller and down to the law
+    wire("x", [(7.0, 3.1), (7.75, 3.1)], into="error", dot_at=(7.35, 3.1))
+    wire("x", [(7.35, 3.1), (7.35, 2.1), (1.05, 2.1), (1.05, 2.8), (1.3, 2.8)], into="controller",
+         dot_at=(5.0, 2.1))
+    wire("x", [(5.0, 2.1), (5.0, 1.4)], into="adaptive_law")
+    label("x", (7.45, 2.55), va="center")
+    # x_m: reference model -> error
+    wire("x_m", [(6.9, 5.15), (8.7, 5.15), (8.7, 3.7)], into="error")
+    label("x_m", (7.6, 5.22), va="bottom")
+    # e: error -> law
+    wire("e", [(8.7, 2.5), (8.7, 0.85), (7.8, 0.85)], into="adaptive_law")
+    label("e", (8.8, 1.7), va="center")
+    # theta_hat: law -> controller
+    wire("theta_hat", [(3.6, 0.55), (2.4, 0.55), (2.4, 2.55)], into="controller")
+    label("theta_hat", (2.3, 1.55), ha="right", va="center")
+    wiring.sources.update({"r": "input", "u": "controller", "x": "plant", "x_m": "reference_model", "e": "error",
+                           "theta_hat": "adaptive_law"})
+    ax.text(9.95, 0.05, "ct.interconnect joins each input to the output of the same name",
+            ha="right", va="bottom", fontsize=7.5, color="0.35")
+    return wiring

@@ -13,7 +13,18 @@ Equations implemented by :func:`closed_loop_rhs` (derived in ``02`` and ``03_ada
 * adaptive law:               ``theta_hat_dot = -s_b Gamma omega sigma_e``
 
 ``s_b`` is the *implemented* sign (``sign_b``); the true ``b_p`` only enters
-the plant row. Every integrator, the diagnostics, the batch runner and the
+the plant row.
+
+Beyond the theorem (``12_beyond_the_theorem``), three violations of its
+hypotheses, each off by default, change only what the plant receives,
+``x_dot = A_p x + b_p b0 u_p`` with ``u_p`` from :func:`plant_input`:
+
+* actuator saturation:  ``sat(u) = clip(u, -u_max, u_max)`` (``u_max = inf``: off);
+* actuator lag:         ``u_a_dot = (sat(u) - u_a) / tau_a``, one more state at
+  the end of ``z = [x, x_m, theta_hat, u_a]`` (``tau_a = None``: off, no state);
+* input disturbance:    ``u_p = (u_a or sat(u)) + d(t)``.
+
+The controller's ``u = theta_hat^T omega`` and the adaptive law are unchanged. Every integrator, the diagnostics, the batch runner and the
 widgets call this function; it is compiled with numba and also callable from
 plain Python.
 
@@ -40,7 +51,8 @@ from collections import namedtuple
 from . import numba_cache
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
 __all__ = [
     "LoopParams",
@@ -48,6 +60,10 @@ __all__ = [
     "BATCH_STATS",
     "DiagnosticBuffers",
     "closed_loop_rhs",
+    "plant_input",
+    "order_tag",
+    "lag_states",
+    "saturate",
     "rk4_run",
     "rk4_batch",
     "lyapunov_terms_along",
@@ -63,40 +79,136 @@ STOP_OK = 0
 STOP_NONFINITE = 1
 STOP_BOUND = 2
 
-#: Parameters of one loop: float64 C-contiguous arrays and floats.
-LoopParams = namedtuple("LoopParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b"])
+#: Parameters of one loop: float64 C-contiguous arrays and floats. ``u_max = inf`` (no saturation) and
+#: ``tau_a = None`` (no actuator lag) are the theorem's loop.
+#: ``order_tag`` is a tuple of ``n`` zeros: its length, the plant order, is part of the *type*, so numba
+#: compiles one kernel per order with loops of known length (about 1.4 times faster than loops over a
+#: run-time ``n``); make it with :func:`order_tag`.
+LoopParams = namedtuple("LoopParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b", "u_max", "tau_a",
+                                       "order_tag"])
 #: Parameters of a sweep: the per-run fields stacked along a first axis (``A_p``, ``b_p``, ``Gamma``,
-#: ``sign_b``, ``r_scale``), the reference model shared (``A_m``, ``b_m``, ``Pb0``).
-BatchParams = namedtuple("BatchParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b", "r_scale"])
-#: Columns of the ``stats`` array a sweep fills, one row per run.
-BATCH_STATS = ("n_kept", "code", "peak_e", "peak_u", "h_rho")
+#: ``sign_b``, ``r_scale``), the reference model and the actuator shared (``A_m``, ``b_m``, ``Pb0``,
+#: ``u_max``, ``tau_a``).
+BatchParams = namedtuple("BatchParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b", "r_scale",
+                                         "u_max", "tau_a", "order_tag"])
+#: The per-run fields of :data:`BatchParams` (the others are shared by every run).
+BATCH_PER_RUN = ("A_p", "b_p", "Gamma", "sign_b", "r_scale")
+#: Columns of the ``stats`` array a sweep fills, one row per run (``last_over``: the last sample with
+#: ``max |e_i| > settle_tol``, -1 if none).
+BATCH_STATS = ("n_kept", "code", "peak_e", "peak_u", "h_rho", "last_over")
 #: Buffers of :func:`lyapunov_terms_along`, one row per sample.
 DiagnosticBuffers = namedtuple("DiagnosticBuffers",
-                               ["z_dot", "u", "sigma_e", "theta_tilde", "V", "V_dot", "dissipation", "mixed_term"])
+                               ["z_dot", "u", "sigma_e", "theta_tilde", "V", "V_dot", "dissipation", "mixed_term",
+                                "u_p", "extra_term"])
 
 
 @njit(cache=CACHE, inline="always", error_model="numpy")
-def closed_loop_rhs(z, r, params, dz):
+def saturate(u, u_max):
+    """``sat(u) = clip(u, -u_max, u_max)``; a ``nan`` passes through (so a divergence is still seen)."""
+    if u > u_max:
+        return u_max
+    if u < -u_max:
+        return -u_max
+    return u
+
+
+def _input_of(z, u, d, u_max, tau_a, n):
+    """``u_p`` given the type of ``tau_a`` (compiled only, see :func:`plant_input`)."""
+    raise NotImplementedError
+
+
+def _lag_rate(z, u, u_max, tau_a, n, dz):
+    """``u_a_dot`` into ``dz`` given the type of ``tau_a`` (compiled only, see :func:`lag_rate`)."""
+    raise NotImplementedError
+
+
+# The actuator lag is switched on by the *type* of ``params.tau_a`` (None: off, a float: on), so that numba
+# compiles the theorem's loop without a trace of it: a branch on a float, even one never taken, made the
+# compiled loop several times slower.
+@overload(_input_of)
+def _input_of_impl(z, u, d, u_max, tau_a, n):
+    if isinstance(tau_a, types.NoneType):
+        def through_limit(z, u, d, u_max, tau_a, n):
+            return saturate(u, u_max) + d
+        return through_limit
+
+    def through_lag(z, u, d, u_max, tau_a, n):
+        return z[3 * n + 1] + d
+    return through_lag
+
+
+@overload(_lag_rate)
+def _lag_rate_impl(z, u, u_max, tau_a, n, dz):
+    if isinstance(tau_a, types.NoneType):
+        def no_lag(z, u, u_max, tau_a, n, dz):
+            return None
+        return no_lag
+
+    def rate(z, u, u_max, tau_a, n, dz):
+        dz[3 * n + 1] = (saturate(u, u_max) - z[3 * n + 1]) / tau_a
+    return rate
+
+
+def order_tag(n: int) -> tuple:
+    """The ``order_tag`` field of :data:`LoopParams` for a plant of order ``n``."""
+    return (0,) * int(n)
+
+
+def lag_states(tau_a):
+    """Entries the actuator lag adds to ``z``: 0 without a lag (``tau_a`` None), 1 with one (compiled: a constant)."""
+    return 0 if tau_a is None else 1
+
+
+@overload(lag_states)
+def _lag_states_impl(tau_a):
+    if isinstance(tau_a, types.NoneType):
+        return lambda tau_a: 0
+    return lambda tau_a: 1
+
+
+@njit(cache=CACHE, inline="always", error_model="numpy")
+def plant_input(z, u, d, params):
+    """What the plant receives, ``u_p = (u_a if tau_a else sat(u)) + d`` (``12_beyond_the_theorem``).
+
+    ``u_p = u`` when every violation is off (``u_max = inf``, ``tau_a = None``, ``d = 0``).
+    """
+    return _input_of(z, u, d, params.u_max, params.tau_a, len(params.order_tag))
+
+
+@njit(cache=CACHE, inline="always", error_model="numpy")
+def lag_rate(z, u, params, dz):
+    """With an actuator lag, write ``u_a_dot = (sat(u) - u_a) / tau_a`` into ``dz`` (nothing without one)."""
+    _lag_rate(z, u, params.u_max, params.tau_a, len(params.order_tag), dz)
+
+
+# Not inlined by numba (LLVM inlines it into the kernels anyway, as fast): a first compile about 2 s shorter.
+@njit(cache=CACHE, error_model="numpy")
+def closed_loop_rhs(z, r, params, dz, d=0.0):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.
 
     Implements the plant, the reference model, the control law and the
-    sign-corrected adaptive law (see the module docstring).
+    sign-corrected adaptive law (see the module docstring), and the
+    violations of ``12_beyond_the_theorem`` when ``params`` switches them on.
 
     Parameters
     ----------
     z : (3n + 1,) float64 array
-        Augmented state ``[x, x_m, theta_hat]``.
+        Augmented state ``[x, x_m, theta_hat]`` (``[x, x_m, theta_hat, u_a]``, 3n + 2 entries, with an
+        actuator lag).
     r : float
         Reference command ``r(t)`` at this instant.
     params : LoopParams
-    dz : (3n + 1,) float64 array
+    dz : float64 array like ``z``
         Output buffer for ``z_dot``.
+    d : float
+        Input disturbance ``d(t)`` at this instant (default 0).
     """
-    A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b = params
-    n = A_p.shape[0]
+    A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b = params.A_p, params.b_p, params.A_m, params.b_m, params.Pb0, \
+        params.Gamma, params.sign_b
+    n = len(params.order_tag)
     x = z[:n]
     x_m = z[n:2 * n]
-    theta_hat = z[2 * n:]
+    theta_hat = z[2 * n:3 * n + 1]
     # omega = [x; r],  u = theta_hat^T omega,  sigma_e = e^T P b0
     u = theta_hat[n] * r
     sigma_e = 0.0
@@ -112,8 +224,9 @@ def closed_loop_rhs(z, r, params, dz):
             acc_m += A_m[i, j] * x_m[j]
         dz[i] = acc_p
         dz[n + i] = acc_m
-    dz[n - 1] += b_p * u
+    dz[n - 1] += b_p * plant_input(z, u, d, params)
     dz[2 * n - 1] += b_m * r
+    lag_rate(z, u, params, dz)  # u_a_dot = (sat(u) - u_a) / tau_a, with an actuator lag
     # theta_hat_dot = -s_b Gamma omega sigma_e
     gain = -sign_b * sigma_e
     for i in range(n + 1):
@@ -125,13 +238,14 @@ def closed_loop_rhs(z, r, params, dz):
 
 
 @njit(cache=CACHE, error_model="numpy")
-def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
+def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, out):
     """Classical fourth-order Runge-Kutta of the closed loop (the lesson's integrator), ``steps`` steps of ``h``.
 
     ``r_grid`` holds ``r`` on the half-step grid (``2 * steps + 1`` values),
-    multiplied by ``r_scale``. With ``out`` of ``steps + 1`` rows every sample
-    is kept; with 2 rows only the last two (a sweep). The run stops at the
-    first sample with a component that is not finite or beyond ``bound``.
+    multiplied by ``r_scale``; ``d_grid`` the disturbance ``d`` on the same
+    grid (zeros when there is none). With ``out`` of ``steps + 1`` rows every
+    sample is kept; with 2 rows only the last two (a sweep). The run stops at
+    the first sample with a component that is not finite or beyond ``bound``.
 
     Returns
     -------
@@ -148,9 +262,12 @@ def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
         Largest ``h rho`` met, where ``rho = ||k3 - k2|| / ||h (k2 - k1) / 2||`` estimates the loop's fastest
         rate along the run (the stages differ by ``h/2 (k2 - k1)``, their slopes by ``k3 - k2``): RK4 is
         accurate for ``h rho`` well below 1 and unstable beyond about 2.8.
+    last_over : int
+        The last kept sample with ``max_i |e_i| > settle_tol`` (-1 if none): the run has settled from the
+        next sample on.
     """
-    m = z0.shape[0]
-    n = (m - 1) // 3
+    n = len(params.order_tag)
+    m = 3 * n + 1 + lag_states(params.tau_a)
     keep_all = out.shape[0] > 2
     k1 = np.empty(m)
     k2 = np.empty(m)
@@ -165,21 +282,23 @@ def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
     peak_e = 0.0
     for i in range(n):
         peak_e = max(peak_e, abs(z0[i] - z0[n + i]))
+    last_over = 0 if peak_e > settle_tol else -1
     peak_u = 0.0
     h_rho2 = 0.0
     for k in range(steps):
-        u, _ = closed_loop_rhs(z, r_scale * r_grid[2 * k], params, k1)
+        u, _ = closed_loop_rhs(z, r_scale * r_grid[2 * k], params, k1, d_grid[2 * k])
         peak_u = max(peak_u, abs(u))
         r_half = r_scale * r_grid[2 * k + 1]
+        d_half = d_grid[2 * k + 1]
         for i in range(m):
             tmp[i] = z[i] + half * k1[i]
-        closed_loop_rhs(tmp, r_half, params, k2)
+        closed_loop_rhs(tmp, r_half, params, k2, d_half)
         for i in range(m):
             tmp[i] = z[i] + half * k2[i]
-        closed_loop_rhs(tmp, r_half, params, k3)
+        closed_loop_rhs(tmp, r_half, params, k3, d_half)
         for i in range(m):
             tmp[i] = z[i] + h * k3[i]
-        closed_loop_rhs(tmp, r_scale * r_grid[2 * k + 2], params, k4)
+        closed_loop_rhs(tmp, r_scale * r_grid[2 * k + 2], params, k4, d_grid[2 * k + 2])
         d21 = 0.0
         d32 = 0.0
         s11 = 0.0
@@ -206,19 +325,23 @@ def rk4_run(z0, r_grid, r_scale, h, steps, params, bound, out):
             for i in range(m):
                 if not np.isfinite(z_next[i]):
                     code = STOP_NONFINITE
-            return k + 1, code, (k if keep_all else k % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2)
+            return k + 1, code, (k if keep_all else k % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2), last_over
+        e_max = 0.0
         for i in range(n):
-            peak_e = max(peak_e, abs(z_next[i] - z_next[n + i]))
+            e_max = max(e_max, abs(z_next[i] - z_next[n + i]))
+        peak_e = max(peak_e, e_max)
+        if e_max > settle_tol:
+            last_over = k + 1
         z, z_next = z_next, z
     u = z[3 * n] * r_scale * r_grid[2 * steps]  # u = theta_hat^T [x; r] at the last sample
     for i in range(n):
         u += z[2 * n + i] * z[i]
     peak_u = max(peak_u, abs(u))
-    return steps + 1, STOP_OK, (steps if keep_all else steps % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2)
+    return steps + 1, STOP_OK, (steps if keep_all else steps % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2), last_over
 
 
 @njit(cache=CACHE, parallel=True, error_model="numpy")
-def rk4_batch(z0, r_grid, h, steps, batch, bound, z_final, z_rejected, stats):
+def rk4_batch(z0, r_grid, d_grid, h, steps, batch, bound, settle_tol, z_final, z_rejected, stats):
     """:func:`rk4_run` for many loops in parallel, keeping the last state, the peaks and ``h rho`` of each.
 
     Run ``j`` uses row ``j`` of ``z0`` and of the per-run fields of ``batch``
@@ -229,27 +352,33 @@ def rk4_batch(z0, r_grid, h, steps, batch, bound, z_final, z_rejected, stats):
     """
     runs = z0.shape[0]
     m = z0.shape[1]
-    A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b, r_scale = batch
+    order_tag = batch.order_tag
+    A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b, r_scale = (batch.A_p, batch.b_p, batch.A_m, batch.b_m, batch.Pb0,
+                                                       batch.Gamma, batch.sign_b, batch.r_scale)
+    u_max, tau_a = batch.u_max, batch.tau_a
     for j in prange(runs):
-        params = LoopParams(A_p[j], b_p[j], A_m, b_m, Pb0, Gamma[j], sign_b[j])
+        params = LoopParams(A_p[j], b_p[j], A_m, b_m, Pb0, Gamma[j], sign_b[j], u_max, tau_a, order_tag)
         ring = np.empty((2, m))
-        kept, code, last, pe, pu, hr = rk4_run(z0[j], r_grid, r_scale[j], h, steps, params, bound, ring)
+        kept, code, last, pe, pu, hr, lo = rk4_run(z0[j], r_grid, r_scale[j], d_grid, h, steps, params, bound,
+                                                   settle_tol, ring)
         z_final[j, :] = ring[last]
         z_rejected[j, :] = ring[1 - last]
-        row = np.array([float(kept), float(code), pe, pu, hr])
+        row = np.array([float(kept), float(code), pe, pu, hr, float(lo)])
         stats[j, :] = row
 
 
 @njit(cache=CACHE, error_model="numpy")
-def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, out):
+def lyapunov_terms_along(z, r, d, params, P, Q, Gamma_inv, theta_star, out):
     """The Lyapunov signals of ``03_adaptive_law_and_proof`` and ``04_wrong_sign`` at every sample.
 
     For each row ``z[k]`` it evaluates :func:`closed_loop_rhs` (giving ``z_dot``,
     ``u`` and ``sigma_e``), then ``theta_tilde = theta_hat - theta*``,
     ``V = 1/2 e^T P e + 1/2 |b_p| theta_tilde^T Gamma^-1 theta_tilde``, the
     chain-rule ``V_dot = (P e) . e_dot + |b_p| (Gamma^-1 theta_tilde) . theta_hat_dot``,
-    ``dissipation = -1/2 e^T Q e`` and ``mixed = (b_p - |b_p| s_b) sigma_e theta_tilde^T omega``,
-    into the buffers of ``out`` (a :class:`DiagnosticBuffers`).
+    ``dissipation = -1/2 e^T Q e``, ``mixed = (b_p - |b_p| s_b) sigma_e theta_tilde^T omega``, the
+    plant's input ``u_p`` (:func:`plant_input`) and ``extra = b_p sigma_e (u_p - u)``, the term a
+    violation of ``12_beyond_the_theorem`` adds (``V_dot = dissipation + mixed + extra``),
+    into the buffers of ``out`` (a :class:`DiagnosticBuffers`); ``d`` holds the disturbance at the samples.
     :func:`mrac_lesson.diagnostics.compute_diagnostics` is the Python front end.
     """
     abs_bp = abs(params.b_p)
@@ -258,7 +387,12 @@ def lyapunov_terms_along(z, r, params, P, Q, Gamma_inv, theta_star, out):
     m = n + 1
     e = np.empty(n)
     for k in range(z.shape[0]):
-        out.u[k], out.sigma_e[k] = closed_loop_rhs(z[k], r[k], params, out.z_dot[k])
+        u, sigma_e = closed_loop_rhs(z[k], r[k], params, out.z_dot[k], d[k])
+        out.u[k] = u
+        out.sigma_e[k] = sigma_e
+        u_p = plant_input(z[k], u, d[k], params)
+        out.u_p[k] = u_p
+        out.extra_term[k] = params.b_p * sigma_e * (u_p - u)
         z_dot = out.z_dot[k]
         theta_tilde = out.theta_tilde[k]
         for i in range(n):

@@ -274,9 +274,13 @@ class PolarityFlipResult(_JoinedSignals, ArrayValue):
 
 def _continued(spec: LoopSpec, z0, t0: float, **changes) -> LoopSpec:
     """The settings of a segment that starts at time ``t0`` of ``spec``'s run from state ``z0``."""
+    if spec.violations:  # their state and signals would have to be carried over the seam too
+        raise MRACInputError(spec.violations[0], "a run in segments (polarity flip, supervised restart) is made of "
+                                                 "the theorem's loop only: leave disturbance, u_max and tau_a "
+                                                 "unset here")
     n = spec.order
     command = spec.command()
-    return spec.replace(x0=z0[:n], xm0=z0[n:2 * n], theta0=z0[2 * n:], t_final=spec.t_final - t0,
+    return spec.replace(x0=z0[:n], xm0=z0[n:2 * n], theta0=z0[2 * n:3 * n + 1], t_final=spec.t_final - t0,
                         reference=lambda t: command(np.asarray(t, dtype=float) + t0), ref_amplitude=1.0, **changes)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from .errors import MRACInputError
 from .validation import as_finite_scalar, as_positive_scalar, as_real_array, short_repr
 
-__all__ = ["Step", "Sine", "Square", "MultiSine", "Reference", "as_reference", "make_reference",
+__all__ = ["Step", "Sine", "Square", "MultiSine", "Reference", "as_reference", "as_disturbance", "make_reference",
            "sample_reference", "REFERENCE_KINDS"]
 
 
@@ -132,6 +132,12 @@ class Reference:
     scale: float = 1.0
     vectorised: bool = True
     highest_frequency: float | None = None
+    #: The setting this signal is (``'reference'``, or ``'disturbance'`` for ``d(t)``): errors name it.
+    parameter: str = "reference"
+
+    @property
+    def symbol(self) -> str:
+        return "d" if self.parameter == "disturbance" else "r"
 
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
@@ -158,32 +164,48 @@ def sample_reference(reference, t) -> np.ndarray:
                                               "frequency)")
         reference = as_reference(reference, 1.0, None)
     t = np.asarray(t, dtype=float).reshape(-1)
+    name, sym = reference.parameter, reference.symbol
     try:
         raw = _evaluate(reference.function, t, reference.vectorised)
     except MRACInputError:
         raise
     except Exception as exc:  # a reader's r(t) may raise anything: say so in one line
-        raise MRACInputError("reference", f"r(t) raised {type(exc).__name__}: {exc}") from None
-    values = as_real_array(raw, "reference", "numbers (one value of r per time)")
+        raise MRACInputError(name, f"{sym}(t) raised {type(exc).__name__}: {exc}") from None
+    values = as_real_array(raw, name, f"numbers (one value of {sym} per time)")
     if values.ndim == 0:
         values = np.full(t.shape, float(values))  # a constant command such as lambda t: 0.5
     elif values.size == t.size:
         values = values.reshape(t.shape)
     else:
-        raise MRACInputError("reference", f"r(t) must give one number per time: {t.size} times gave "
-                                          f"{values.size} values of shape {values.shape}")
+        raise MRACInputError(name, f"{sym}(t) must give one number per time: {t.size} times gave "
+                                   f"{values.size} values of shape {values.shape}")
     values = values * reference.scale
     if not np.all(np.isfinite(values)):
         bad = t[~np.isfinite(values)][0]
-        raise MRACInputError("reference", f"r(t) is not finite at t = {bad:g} s")
+        raise MRACInputError(name, f"{sym}(t) is not finite at t = {bad:g} s")
     return np.ascontiguousarray(values)
 
 
-def as_reference(reference, amplitude, frequency) -> Reference:
+def as_disturbance(disturbance) -> Reference | None:
+    """The input disturbance ``d(t)`` of ``12_beyond_the_theorem``: ``None`` (none), a number or a callable.
+
+    A callable goes through the same checks as a callable command (:func:`as_reference`), with errors
+    naming ``'disturbance'``.
+    """
+    if disturbance is None or isinstance(disturbance, Reference):
+        return disturbance
+    if callable(disturbance):
+        return as_reference(disturbance, 1.0, None, parameter="disturbance")
+    value = as_finite_scalar(disturbance, "disturbance")
+    return Reference(Step(value), 1.0, True, None, "disturbance")
+
+
+def as_reference(reference, amplitude, frequency, parameter: str = "reference") -> Reference:
     """The single validation path of a command: a name or a callable, scaled by ``amplitude``.
 
     A callable is first tried on an array of times; one that fails there
-    (``math.sin``) is evaluated time by time instead.
+    (``math.sin``) is evaluated time by time instead. ``parameter`` names
+    the setting in errors (the disturbance ``d(t)`` uses the same path).
     """
     if isinstance(reference, Reference):
         return reference
@@ -202,6 +224,6 @@ def as_reference(reference, amplitude, frequency) -> Reference:
             vectorised = False
     except Exception:
         vectorised = False
-    checked = Reference(reference, scale, vectorised, None)
+    checked = Reference(reference, scale, vectorised, None, parameter)
     sample_reference(checked, probe_t)  # one clear error now rather than in the middle of a run
     return checked

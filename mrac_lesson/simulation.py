@@ -41,7 +41,7 @@ from .values import ArrayValue, read_only
 
 __all__ = ["SimulationResult", "simulate_loop", "simulate", "SOLVERS", "DEFAULT_BOUND", "STATUS_SUCCESS",
            "STATUS_DIVERGED", "STATUS_STEP_TOO_LARGE", "STATUS_FAILED", "H_RHO_LIMIT", "RK45_MAX_STEPS",
-           "stop_reason", "status_of"]
+           "stop_reason", "status_of", "disturbance_samples"]
 
 RK45_RTOL = 1e-8
 RK45_ATOL = 1e-10
@@ -61,8 +61,9 @@ class SimulationResult(ArrayValue):
     """Trajectory of one run and the signals of the proof along it.
 
     Every array has one row per kept sample and is read-only. The columns of
-    ``z`` are ``[x, x_m, theta_hat]``. The signals of the proof (``u``,
-    ``sigma_e``, ``V``, ...) are computed on first access.
+    ``z`` are ``[x, x_m, theta_hat]`` (and ``u_a`` last, with an actuator
+    lag). The signals of the proof (``u``, ``sigma_e``, ``V``, ...) are
+    computed on first access.
 
     Attributes
     ----------
@@ -88,6 +89,11 @@ class SimulationResult(ArrayValue):
         Plant state, model state, tracking error ``e = x - x_m`` and estimate ``theta_hat``.
     u, sigma_e, theta_tilde, V, V_dot, dissipation, mixed_term : ndarray
         The signals of ``03_adaptive_law_and_proof`` (see :mod:`mrac_lesson.diagnostics`).
+    u_p, d, extra_term : ndarray
+        What the plant receives, the disturbance and ``b_p sigma_e (u_p - u)``, the term the violations of
+        ``12_beyond_the_theorem`` add to ``V_dot`` (``u_p = u``, ``d = 0``, ``extra_term = 0`` when they are off).
+    u_a : ndarray or None
+        The actuator lag's state (``None`` without a lag).
     """
 
     t: np.ndarray
@@ -141,12 +147,21 @@ class SimulationResult(ArrayValue):
 
     @property
     def theta(self):
-        return self.z[:, 2 * self.n:]
+        return self.z[:, 2 * self.n: 3 * self.n + 1]
+
+    @property
+    def u_a(self):
+        return self.z[:, 3 * self.n + 1] if self.spec.tau_a is not None else None
+
+    @cached_property
+    def d(self):
+        """The input disturbance at the samples (zeros without one)."""
+        return read_only(disturbance_samples(self.spec, self.t))
 
     # diagnostics, on first access -----------------------------------------------------------------------------
     @cached_property
     def diagnostics(self) -> Diagnostics:
-        return compute_diagnostics(self.z, self.r, self.loop)
+        return compute_diagnostics(self.z, self.r, self.loop, self.d)
 
     @property
     def u(self):
@@ -175,6 +190,14 @@ class SimulationResult(ArrayValue):
     @property
     def mixed_term(self):
         return self.diagnostics.mixed_term
+
+    @property
+    def u_p(self):
+        return self.diagnostics.u_p
+
+    @property
+    def extra_term(self):
+        return self.diagnostics.extra_term
 
     # summaries ------------------------------------------------------------------------------------------------
     @property
@@ -226,13 +249,21 @@ class SimulationResult(ArrayValue):
 # ----------------------------------------------------------------------------------------------------------------
 # The two integrators. Each returns (times, z, reason, t_stop, detail, h_rho).
 
+def disturbance_samples(spec, t) -> np.ndarray:
+    """``d`` at the times ``t`` (zeros when the spec has no disturbance)."""
+    signal = spec.disturbance_signal()
+    return np.zeros(np.size(t)) if signal is None else sample_reference(signal, t)
+
+
 def _run_rk4(loop, spec, command, t):
     steps = t.size - 1
-    r_grid = sample_reference(command, np.linspace(0.0, t[-1], 2 * steps + 1))
-    out = np.empty((t.size, loop.order * 3 + 1))
+    half_grid = np.linspace(0.0, t[-1], 2 * steps + 1)
+    r_grid = sample_reference(command, half_grid)
+    d_grid = disturbance_samples(spec, half_grid)
+    out = np.empty((t.size, spec.state_size))
     done = announce_compile(rk4_run, "the simulation kernel")
-    kept, code, _, _, _, h_rho = rk4_run(spec.initial_state(), r_grid, 1.0, spec.h, steps, loop.params,
-                                         finite_bound(spec.bound), out)
+    kept, code, _, _, _, h_rho, _ = rk4_run(spec.initial_state(), r_grid, 1.0, d_grid, spec.h, steps, loop.params,
+                                            finite_bound(spec.bound), np.inf, out)
     done()
     reason = None if kept == t.size else stop_reason(loop, code, out[0], out[kept], r_grid[0], r_grid[2 * kept],
                                                      h_rho)
@@ -266,7 +297,7 @@ def stop_reason(loop, code, z0, z_rejected, r0, r_rejected, h_rho):
         return "step"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MRACWarning)  # only V of two samples is wanted here
-        V = compute_diagnostics(np.vstack([z0, z_rejected]), np.array([r0, r_rejected]), loop).V
+        V = compute_diagnostics(np.vstack([z0, z_rejected]), np.array([r0, r_rejected]), loop).V  # V needs no d
     return reason if V[1] <= V[0] * (1.0 + 1e-6) + 1e-300 else "step"
 
 
@@ -274,10 +305,13 @@ def _run_rk45(loop, spec, command, t):
     sample_reference(command, t)  # a command that is not finite on the grid is refused, as for RK4
     params = loop.params
     bound = finite_bound(spec.bound)
+    disturbance = spec.disturbance_signal()
+    if disturbance is not None:
+        sample_reference(disturbance, t)  # as for the command: refused now if not finite on the grid
 
     def fun(time, z):
         dz = np.empty_like(z)
-        closed_loop_rhs(z, command.at(time), params, dz)
+        closed_loop_rhs(z, command.at(time), params, dz, 0.0 if disturbance is None else disturbance.at(time))
         return dz
 
     z0 = spec.initial_state()
@@ -404,7 +438,8 @@ def simulate(spec: LoopSpec | None = None, *, raise_on_divergence: bool = False,
         Raise :class:`~mrac_lesson.errors.DivergenceError` instead of returning a result that did not succeed.
     **changes
         Any setting of :class:`~mrac_lesson.spec.LoopSpec`: ``a_p, b_p, a_m, b_m, sign_b, Gamma, Q, x0,
-        xm0, theta0, t_final, dt, solver, reference, ref_amplitude, ref_frequency, bound``. An unknown
+        xm0, theta0, t_final, dt, solver, reference, ref_amplitude, ref_frequency, bound``, and the
+        violations of ``12_beyond_the_theorem`` ``disturbance, u_max, tau_a`` (off by default). An unknown
         keyword is an :class:`~mrac_lesson.errors.MRACInputError` naming it.
 
     Returns

@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import MRACInputError, MRACWarning
 from .design import require_hurwitz
-from .references import REFERENCE_KINDS, as_reference
+from .references import REFERENCE_KINDS, as_disturbance, as_reference
 from .systems import companion_matrix
 from .validation import (as_bound, as_finite_scalar, as_finite_vector, as_gain, as_positive_scalar, as_sign,
                          as_spd_matrix, short_repr)
@@ -81,6 +81,13 @@ class LoopSpec:
         Amplitude of ``r`` (scales every kind, callables too) and frequency in Hz of the periodic kinds.
     bound : float
         A run stops when a component of the state exceeds it in magnitude (``inf``: only on non-finite values).
+    disturbance : None, float or callable
+        Input disturbance ``d(t)`` added to what the plant receives (``12_beyond_the_theorem``); ``None``: none.
+    u_max : None or float
+        Actuator limit: the plant receives ``clip(u, -u_max, u_max)``; ``None``: no limit.
+    tau_a : None or float
+        Time constant in s of an unmodeled first-order actuator lag (one more state ``u_a``, from 0);
+        ``None``: no lag. The three are violations of the theorem's hypotheses, off in the lesson's example.
     """
 
     a_p: tuple = (1.0, 1.2)
@@ -100,8 +107,12 @@ class LoopSpec:
     ref_amplitude: float = 1.0
     ref_frequency: float = 0.2
     bound: float = DEFAULT_BOUND
+    disturbance: object = None
+    u_max: object = None
+    tau_a: object = None
     _steps: int = field(init=False, repr=False, compare=False)
     _command: object = field(init=False, repr=False, compare=False)
+    _disturbance: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 - frozen dataclass
@@ -124,6 +135,12 @@ class LoopSpec:
                 put(name, _tuple(as_spd_matrix(value, name, size)))
         bound = as_bound(self.bound)
         put("bound", bound)
+        for name in ("u_max", "tau_a"):
+            if getattr(self, name) is not None:
+                put(name, as_positive_scalar(getattr(self, name), name))
+        if self.disturbance is not None and not callable(self.disturbance):
+            put("disturbance", as_finite_scalar(self.disturbance, "disturbance") or None)  # 0 is no disturbance
+        put("_disturbance", as_disturbance(self.disturbance))  # a callable: checked here
         for name, size in (("x0", n), ("xm0", n), ("theta0", n + 1)):
             value = getattr(self, name)
             if value is not None:
@@ -133,7 +150,7 @@ class LoopSpec:
             if getattr(self, name) is not None and getattr(self, name) == _default_value(name, n):
                 put(name, None)
         z0 = self.initial_state()
-        for name, block in (("x0", z0[:n]), ("xm0", z0[n:2 * n]), ("theta0", z0[2 * n:])):
+        for name, block in (("x0", z0[:n]), ("xm0", z0[n:2 * n]), ("theta0", z0[2 * n:3 * n + 1])):
             if np.max(np.abs(block)) > bound:
                 given = "" if getattr(self, name) is not None else " (the default)"
                 raise MRACInputError(name, f"{_tuple(block)}{given} starts outside the bound |z| <= {bound:g} at "
@@ -172,7 +189,7 @@ class LoopSpec:
     # derived values ------------------------------------------------------------------------------------------
     @property
     def order(self) -> int:
-        """Plant order ``n``; the augmented state ``z = [x, x_m, theta_hat]`` has ``3n + 1`` entries."""
+        """Plant order ``n``; the augmented state ``z = [x, x_m, theta_hat]`` has ``3n + 1`` entries (see ``state_size``)."""
         return len(self.a_p)
 
     @property
@@ -189,7 +206,12 @@ class LoopSpec:
     def bytes_per_sample(self) -> int:
         """Memory of one kept sample: the state, its derivative and the signals of the proof (float64)."""
         n = self.order
-        return 8 * (2 * (3 * n + 1) + (n + 1) + 8)
+        return 8 * (2 * self.state_size + (n + 1) + 11)
+
+    @property
+    def state_size(self) -> int:
+        """Entries of ``z``: ``3n + 1``, plus one for the actuator lag's state ``u_a``."""
+        return 3 * self.order + 1 + (self.tau_a is not None)
 
     def time_grid(self) -> np.ndarray:
         """Sample times ``0, h, 2h, ..., t_final``."""
@@ -210,11 +232,22 @@ class LoopSpec:
         n = self.order
         blocks = [getattr(self, name) if getattr(self, name) is not None else _default_value(name, n)
                   for name in ("x0", "xm0", "theta0")]
+        if self.tau_a is not None:
+            blocks.append((0.0,))  # u_a(0) = 0
         return np.concatenate([np.array(block, dtype=float) for block in blocks])
 
     def command(self):
         """The validated command ``r(t)`` (a :class:`~mrac_lesson.references.Reference`)."""
         return self._command
+
+    def disturbance_signal(self):
+        """The validated disturbance ``d(t)`` (a :class:`~mrac_lesson.references.Reference`), or ``None``."""
+        return self._disturbance
+
+    @property
+    def violations(self) -> tuple:
+        """The theorem's hypotheses this spec breaks on purpose (``12_beyond_the_theorem``), by setting name."""
+        return tuple(name for name in ("disturbance", "u_max", "tau_a") if getattr(self, name) is not None)
 
     @property
     def sign_mismatch(self) -> bool:

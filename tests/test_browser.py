@@ -4,47 +4,22 @@ Chromium comes from Debian's package (found on PATH) and is driven through
 ``executable_path``; every request that is not for the loopback server is
 aborted. Locally, without chromium, the test skips; under ``CI=true`` it must
 run. Set ``MRAC_SCREENSHOT_DIR`` to keep screenshots (the README's come from
-here).
+here). The helpers it shares with the app-view test (``test_voila.py``) are in
+``browser_support.py``.
 """
 
 from __future__ import annotations
 
-import os
 import secrets
 import shutil
-import socket
-import subprocess
 import sys
-import time
-import urllib.request
-from pathlib import Path
 
 import pytest
 
-NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
-EXPLORER = next(iter(sorted(NOTEBOOK_DIR.glob("*explorer*.ipynb"))), None)
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-IN_CI = os.environ.get("CI", "").lower() == "true"
+from browser_support import (CHROMIUM, CHROMIUM_ARGS, EXPLORER, free_port, local_only, private_jupyter_env,
+                             report_latencies, require_browser, shoot, start_server, stop_server, timed_change)
 
-if EXPLORER is None:
-    if IN_CI:
-        raise RuntimeError(f"CI=true but no explorer notebook (*explorer*.ipynb) in {NOTEBOOK_DIR}")
-    pytest.skip(f"no explorer notebook (*explorer*.ipynb) in {NOTEBOOK_DIR}", allow_module_level=True)
-if CHROMIUM is None:
-    if IN_CI:
-        raise RuntimeError("CI=true but no chromium on PATH: .ci/run must install Debian's chromium")
-    pytest.skip("no chromium on PATH (apt-get install chromium); the browser test runs in CI", allow_module_level=True)
-
-sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
-
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+sync_api = require_browser()
 
 
 @pytest.fixture(scope="module")
@@ -59,34 +34,16 @@ def jupyterlab(tmp_path_factory):
     news.mkdir(parents=True)
     (news / "notification.jupyterlab-settings").write_text('{"fetchNews": "false", "checkForUpdates": false}')
     port, token = free_port(), secrets.token_hex(16)
-    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(root / "config"), JUPYTER_RUNTIME_DIR=str(root / "runtime"),
-               JUPYTERLAB_SETTINGS_DIR=str(root / "settings"), JUPYTERLAB_WORKSPACES_DIR=str(root / "workspaces"))
+    env = private_jupyter_env(root)
     cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", "--ServerApp.ip=127.0.0.1",
            f"--ServerApp.port={port}", "--ServerApp.port_retries=0", f"--IdentityProvider.token={token}",
            f"--ServerApp.root_dir={work}", f"--LabApp.user_settings_dir={root / 'settings'}",
            f"--LabApp.workspaces_dir={root / 'workspaces'}", "--ServerApp.allow_root=True"]
-    log = open(root / "jupyterlab.log", "w")
-    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, cwd=work)
     base = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 90
-    while True:
-        try:
-            with urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2) as reply:
-                if reply.status == 200:
-                    break
-        except OSError:
-            pass
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            raise RuntimeError(f"JupyterLab did not start: {(root / 'jupyterlab.log').read_text()[-2000:]}")
-        time.sleep(0.5)
+    proc, log = start_server(cmd, env, work, root / "jupyterlab.log", f"{base}/api/status?token={token}",
+                             "JupyterLab")
     yield dict(base=base, token=token, notebook=EXPLORER.name)
-    proc.terminate()
-    try:
-        proc.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-    log.close()
+    stop_server(proc, log)
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +53,7 @@ def page(jupyterlab):
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
         context = browser.new_context(viewport={"width": 1500, "height": 1100})
         # Only the loopback server: an outside request would hang on this network, so abort it at once.
-        context.route("**/*", lambda route: route.continue_() if route.request.url.startswith(base) else route.abort())
+        local_only(context, base)
         pg = context.new_page()
         pg.set_default_timeout(60_000)
         pg.goto(f"{base}/lab/tree/{jupyterlab['notebook']}?token={jupyterlab['token']}")
@@ -104,15 +61,6 @@ def page(jupyterlab):
         yield pg
         context.close()
         browser.close()
-
-
-def shoot(locator, name):
-    image = locator.screenshot()
-    folder = os.environ.get("MRAC_SCREENSHOT_DIR")
-    if folder:
-        Path(folder).mkdir(parents=True, exist_ok=True)
-        (Path(folder) / name).write_bytes(image)
-    return image
 
 
 def wait_for_new_figure(page, figure, old_src, old_png, what):
@@ -130,40 +78,13 @@ def run_all_cells(page):
     page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
 
 
-WATCH_FIGURE = """el => {
-    window.__mracChanged = null;
-    if (el.__mracObserver) { el.__mracObserver.disconnect(); }
-    el.__mracObserver = new MutationObserver(() => { window.__mracChanged = performance.now(); });
-    el.__mracObserver.observe(el, {attributes: true, attributeFilter: ["src"]});
-}"""
-
-
-def timed_change(page, figure, act, what, latencies):
-    """Do ``act`` (a key press or click) and measure, in the page, the time until the figure's image changed."""
-    figure.evaluate(WATCH_FIGURE)
-    start = page.evaluate("() => performance.now()")
-    act()
-    page.wait_for_function("() => window.__mracChanged !== null", timeout=30_000)
-    latencies.append((what, page.evaluate("() => window.__mracChanged") - start))
-
-
 @pytest.fixture(scope="module")
 def latency_report(request):
     """Collects (control, milliseconds) and prints them after the test: speed is reported, not asserted."""
     latencies = []
     yield latencies
-    reporter = request.config.pluginmanager.getplugin("terminalreporter")
-    if latencies and reporter is not None:
-        reporter.write_line("")
-        reporter.write_line("explorer in the browser: key press (or click) to new figure")
-        for what, ms in latencies:
-            reporter.write_line(f"  {what:<28} {ms:7.0f} ms")
-        worst = max(ms for _, ms in latencies)
-        reporter.write_line(f"  {'slowest':<28} {worst:7.0f} ms")
-    folder = os.environ.get("MRAC_SCREENSHOT_DIR")
-    if folder and latencies:
-        lines = [f"{what}\t{ms:.0f}" for what, ms in latencies]
-        (Path(folder) / "explorer_latency.tsv").write_text("control\tms\n" + "\n".join(lines) + "\n")
+    report_latencies(request, latencies, "explorer in the browser: key press (or click) to new figure",
+                     "explorer_latency.tsv")
 
 
 def test_explorer_in_jupyterlab(page, tmp_path, latency_report):

@@ -25,7 +25,6 @@ which must run uncached with exactly one warning.
 from __future__ import annotations
 
 import os
-import shutil
 import stat
 import subprocess
 import sys
@@ -37,10 +36,11 @@ from pathlib import Path
 import pytest
 
 from conftest import LESSON_FINAL_ERROR_NORM
+from install_support import (as_nobody_prefix, build_wheel, copy_source_tree, make_read_only, require_root_and_setpriv,
+                             rmtree, unprivileged_ids)
 from mrac_lesson import numba_cache
 
-ROOT = Path(__file__).resolve().parents[1]
-IN_CI = os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
+WHAT = "read-only install test"
 
 CHILD = r"""
 import os, sys, tempfile, time
@@ -68,74 +68,23 @@ print("SECONDS", f"{time.perf_counter() - t0:.2f}")
 """
 
 
-def _fail_or_skip(reason: str):
-    if IN_CI:
-        pytest.fail(f"read-only install test cannot run under CI: {reason}")
-    pytest.skip(reason)
-
-
-def _unprivileged_ids():
-    try:
-        import pwd
-
-        entry = pwd.getpwnam("nobody")
-        return entry.pw_uid, entry.pw_gid
-    except (ImportError, KeyError):
-        return 65534, 65534
-
-
-def _rmtree(path: Path):
-    def onerror(func, p, _exc):  # a read-only folder (only matters without root)
-        os.chmod(os.path.dirname(p), 0o755)
-        func(p)
-
-    shutil.rmtree(path, onerror=onerror)
-
-
-def _build_wheel(src: Path, dist: Path) -> Path:
-    """A wheel of the package; pip's isolated build first, the current setuptools when offline."""
-    attempts = []
-    for extra in ([], ["--no-build-isolation"]):
-        proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", *extra, "-w", str(dist),
-                               str(src)], capture_output=True, text=True, timeout=300)
-        wheels = sorted(dist.glob("mrac_lesson-*.whl"))
-        if proc.returncode == 0 and wheels:
-            return wheels[0]
-        attempts.append(f"pip wheel {' '.join(extra)}: exit {proc.returncode}: {proc.stderr.strip()[-400:]}")
-    _fail_or_skip("cannot build a wheel of the package: " + " | ".join(attempts))
-
-
 @pytest.fixture(scope="module")
 def ro_install():
     """A non-editable, read-only install plus a way to run Python in it as ``nobody``."""
-    if os.name != "posix" or not hasattr(os, "geteuid"):
-        pytest.skip("POSIX only (file permissions and user switching)")
-    if os.geteuid() != 0:
-        _fail_or_skip("needs root to run the child as the unprivileged user 'nobody' (runs under CI)")
-    setpriv = shutil.which("setpriv")
-    if setpriv is None:
-        _fail_or_skip("setpriv (util-linux) not found; it switches the child to 'nobody'")
-    uid, gid = _unprivileged_ids()
+    setpriv = require_root_and_setpriv(WHAT)
+    uid, _gid = unprivileged_ids()
 
     base = Path(tempfile.mkdtemp(prefix="mrac-ro-install-", dir="/tmp" if os.path.isdir("/tmp") else None))
     try:
         os.chmod(base, 0o755)
-        src = base / "src"
-        src.mkdir()
-        shutil.copytree(ROOT / "mrac_lesson", src / "mrac_lesson",
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc"))
-        for name in ("pyproject.toml", "README.md"):
-            shutil.copy2(ROOT / name, src / name)
-        wheel = _build_wheel(src, base / "dist")
+        src = copy_source_tree(base / "src")
+        wheel = build_wheel(src, base / "dist", WHAT)
         site = base / "site-packages"
         subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--target",
                         str(site), str(wheel)], check=True, capture_output=True, text=True, timeout=300)
         pkg = site / "mrac_lesson"
         assert (pkg / "dynamics.py").is_file()
-        for dirpath, _dirs, filenames in os.walk(pkg):
-            for name in filenames:
-                os.chmod(os.path.join(dirpath, name), 0o444)
-            os.chmod(dirpath, 0o555)
+        make_read_only(pkg)
 
         dirs = {}
         for name, mode in (("home", 0o555), ("ro-cache", 0o555), ("tmp", 0o1777), ("tmp-ro", 0o555),
@@ -149,20 +98,7 @@ def ro_install():
         base_env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(dirs["home"]),
                     "PYTHONPATH": pythonpath, "TMPDIR": str(dirs["tmp"]), "LC_ALL": "C.UTF-8"}
 
-        plain = [setpriv, f"--reuid={uid}", f"--regid={gid}", "--clear-groups", "--"]
-        read_all = [setpriv, f"--reuid={uid}", f"--regid={gid}", "--clear-groups",
-                    "--inh-caps=+dac_read_search", "--ambient-caps=+dac_read_search", "--"]
-        probe = "import sys, numba, numpy, scipy; print(sys.version)"
-        problems = []
-        for as_nobody in (plain, read_all):
-            proc = subprocess.run(as_nobody + [sys.executable, "-S", "-c", probe], env=base_env, cwd=dirs["work"],
-                                  capture_output=True, text=True, timeout=120)
-            if proc.returncode == 0 and proc.stdout.strip() == sys.version:
-                break
-            problems.append(f"{' '.join(as_nobody[1:-1])}: exit {proc.returncode}, "
-                            f"{(proc.stdout + proc.stderr).strip()[-300:]}")
-        else:
-            _fail_or_skip("user 'nobody' cannot run this interpreter with its dependencies: " + " | ".join(problems))
+        as_nobody = as_nobody_prefix(setpriv, sys.executable, base_env, dirs["work"], ["-S"], WHAT)
 
         def run(env_extra=None, timeout=600):
             env = dict(base_env, **(env_extra or {}))
@@ -173,7 +109,7 @@ def ro_install():
 
         yield {"run": run, "site": site, "pkg": pkg, "dirs": dirs, "uid": uid}
     finally:
-        _rmtree(base)
+        rmtree(base)
 
 
 def _check_child(proc, fields, ro_install):

@@ -1,0 +1,227 @@
+"""Exercises of ``12_beyond_the_theorem``: the disturbance's extra term, the wind-up rate under saturation,
+the stability boundary of a slower actuator lag, and the term a sigma-modification (leakage) adds to ``V_dot``.
+
+Every checker compares with numbers the package computes (the diagnostics at a state, a simulation, the
+linearisation of :mod:`mrac_lesson.violations`, the loop's ``Gamma``), never with a hard-coded result.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from . import Exercise, register
+
+NOTEBOOK = "12_beyond_the_theorem"
+
+# -- settings the prompts name (the checkers recompute everything from them) ------------------------------------
+EXTRA_STATE = {"b_p": -2.0, "sign_b": -1.0, "d": 0.3, "x": (1.2, 0.0), "x_m": (1.0, 0.0), "r": 1.0}
+WINDUP_U_MAX = 0.4
+WINDUP_WINDOW = (12.0, 20.0)        # s, where the slope of theta_r is measured
+WINDUP_TOLERANCE = 0.05             # relative
+LAG_TAU = 0.4                       # s, the slower actuator of the "slower lag" exercise
+LAG_TOLERANCE = 0.20                # relative, on the Gamma scale
+LEAK_B_P = -2.0                     # the leakage exercise is checked on a negative gain (|b_p| matters)
+LEAK_SIGMA = 0.1
+
+
+def _ml():
+    import mrac_lesson
+
+    return mrac_lesson
+
+
+def _as_number(answer, what):
+    """``(value, None)`` or ``(None, message)`` for an answer that should be one real number."""
+    if answer is None:
+        return None, f"the answer is None: give {what} as a number (a function that forgot to return?)"
+    if isinstance(answer, (bool, np.bool_)):
+        return None, f"give {what} as a number, not True/False"
+    if isinstance(answer, str):
+        return None, f"give {what} as a number (e.g. 0.5), not the text {answer!r}"
+    try:
+        value = np.asarray(answer, dtype=float)
+    except (TypeError, ValueError):
+        return None, f"give {what} as one number; could not read {answer!r}"
+    if value.size != 1:
+        return None, f"give {what} as ONE number; you gave {value.size} values"
+    value = float(value.reshape(()))
+    if not np.isfinite(value):
+        return None, f"give {what} as a finite number, not {value}"
+    return value, None
+
+
+# -- 1. recall: the extra term of a disturbance ----------------------------------------------------------------
+@lru_cache(maxsize=None)
+def disturbance_extra_term() -> float:
+    """``extra_term`` of the package's diagnostics at the prompt's state (``theta_hat = theta*``)."""
+    ml = _ml()
+    from ..diagnostics import compute_diagnostics
+
+    s = EXTRA_STATE
+    loop = ml.ClosedLoop.from_spec(b_p=s["b_p"], sign_b=s["sign_b"], disturbance=s["d"])
+    z = np.concatenate([s["x"], s["x_m"], loop.theta_star])[None, :]
+    diag = compute_diagnostics(z, np.array([s["r"]]), loop, d=np.array([s["d"]]))
+    return float(diag.extra_term[0])
+
+
+def _check_extra(answer):
+    value, problem = _as_number(answer, "the extra term")
+    if problem:
+        return False, problem
+    right = disturbance_extra_term()
+    if np.isclose(value, right, rtol=1e-3, atol=1e-9):
+        return True, (f"b_p sigma_e d = {right:.4g}. It is negative here because b_p < 0 and sigma_e d > 0; "
+                      "at other states it is positive. No sign is fixed, and the law cannot cancel it.")
+    if np.isclose(value, -right, rtol=1e-3):
+        return False, "right size, wrong sign: the term carries b_p itself (here -2), not |b_p|"
+    if np.isclose(value, right / EXTRA_STATE["b_p"], rtol=1e-3):
+        return False, "you left out b_p: the disturbance enters the error equation as b_p b0 d, like the input"
+    if np.isclose(value, 2 * right, rtol=1e-3):
+        return False, "twice too large: 2 b_p belongs to the wrong-sign mixed term, not to the disturbance's term"
+    if np.isclose(value, 0.0, atol=1e-9):
+        return False, ("the right sign cancels only the mixed term (theta_tilde here is zero anyway); "
+                       "the disturbance's term b_p sigma_e d is still there")
+    return False, "compute sigma_e = e^T P b0 with e = x - x_m and P b0 = (1/8, 5/32), then multiply by b_p and d"
+
+
+register(Exercise(
+    name="disturbance_extra_term",
+    notebook=NOTEBOOK,
+    level="recall",
+    prompt=("b_p = -2 with s_b = -1, d = 0.3, at x = (1.2, 0), x_m = (1, 0), theta_hat = theta*: "
+            "the value of the extra term in V_dot"),
+    checker=_check_extra,
+    wrong_answers=(0.015, 0.0075, -0.03, 0.0),
+    hint="give one number: the extra term b_p sigma_e d at that state",
+))
+
+
+# -- 2. apply: the wind-up rate under saturation ----------------------------------------------------------------
+@lru_cache(maxsize=None)
+def windup_rate() -> float:
+    """Slope of theta_r (1/s) over :data:`WINDUP_WINDOW` in the lesson's example with ``u_max = 0.4``."""
+    res = _ml().simulate(u_max=WINDUP_U_MAX, t_final=WINDUP_WINDOW[1])
+    window = (res.t >= WINDUP_WINDOW[0]) & (res.t <= WINDUP_WINDOW[1])
+    return float(np.polyfit(res.t[window], res.theta[window, -1], 1)[0])
+
+
+def _check_windup(answer):
+    value, problem = _as_number(answer, "the slope of theta_r (1/s)")
+    if problem:
+        return False, problem
+    right = windup_rate()
+    if abs(value - right) <= WINDUP_TOLERANCE * abs(right):
+        return True, (f"the simulation's slope is {right:.4f} 1/s. The law keeps integrating a constant "
+                      "sigma_e = -0.025 that no estimate can remove: the actuator cannot deliver more.")
+    if abs(value + right) <= WINDUP_TOLERANCE * abs(right):
+        return False, ("wrong sign: sigma_e is negative (the plant sits below the model) and the law has a "
+                       "minus sign, theta_r_dot = -s_b Gamma_r r sigma_e")
+    if abs(value - right * 8 * 0.8 / 5) <= WINDUP_TOLERANCE * abs(right):
+        return False, "that is the slope of theta_x1 (gain 8, regressor x1 = 0.8); theta_r has gain 5 and r = 1"
+    if abs(value - right * 8) <= 0.1 * abs(right * 8):
+        return False, "you used e_1 where sigma_e = e^T P b0 belongs: sigma_e = e_1 / 8 + 5 e_2 / 32"
+    return False, ("at rest under the limit x_1 = b_p u_max / a_1 = 0.8, so e = (-0.2, 0); then "
+                   "theta_r_dot = -s_b Gamma_r r sigma_e with sigma_e = e^T P b0")
+
+
+register(Exercise(
+    name="windup_rate",
+    notebook=NOTEBOOK,
+    level="apply",
+    prompt="with u_max = 0.4 the lesson's loop winds up: the slope of theta_r (1/s) once x_1 has settled at 0.8",
+    checker=_check_windup,
+    wrong_answers=(-0.125, 0.16, 1.0),
+    hint="give one number in 1/s",
+))
+
+
+# -- 3. analyse: does a slower actuator allow more adaptation gain? ------------------------------------------
+@lru_cache(maxsize=None)
+def lag_boundary(tau_a: float = LAG_TAU) -> float:
+    """The Gamma scale where the tuned loop with lag ``tau_a`` starts to grow (the package's linearisation)."""
+    from ..violations import gain_boundary
+
+    return gain_boundary(tau_a)
+
+
+def _check_lag(answer):
+    value, problem = _as_number(answer, "the Gamma scale at the boundary")
+    if problem:
+        return False, problem
+    if value <= 0:
+        return False, "a Gamma scale is positive: it multiplies diag(8, 8, 5)"
+    right = lag_boundary()
+    if abs(value - right) <= LAG_TOLERANCE * right:
+        return True, (f"the linearisation puts the boundary at a Gamma scale of {right:.2f}. A slower "
+                      "actuator allows LESS adaptation gain: the boundary scales roughly like 1/tau_a.")
+    at_02 = lag_boundary(0.2)
+    if value > right:
+        if abs(value - at_02) <= LAG_TOLERANCE * at_02:
+            return False, "that is the boundary for tau_a = 0.2 s: the lag's size does matter, look at the map's trend"
+        return False, ("too large: a slower actuator lets the adaptation outrun it sooner, so the boundary moves "
+                       "DOWN as tau_a grows, not up")
+    return False, "too small: the boundary falls roughly like 1/tau_a, not faster; compare tau_a = 0.1 and 0.2 on the map"
+
+
+register(Exercise(
+    name="slower_lag_boundary",
+    notebook=NOTEBOOK,
+    level="analyse",
+    prompt="the Gamma scale at which the tuned loop with an actuator lag tau_a = 0.4 s loses stability (within 20 %)",
+    checker=_check_lag,
+    wrong_answers=(8.4, 4.2, 0.5),
+    hint="give one number: a factor of diag(8, 8, 5)",
+))
+
+
+# -- 4. transfer: what leakage (sigma-modification) adds to V_dot -----------------------------------------------
+def _leak_chain_rule(theta_tilde, theta_hat, sigma_l, loop) -> float:
+    """``dV/dtheta_hat . (-sigma_l Gamma theta_hat)`` with the package's V gradient ``|b_p| Gamma^-1 theta_tilde``."""
+    grad = abs(loop.plant.b_p) * np.linalg.solve(loop.Gamma, theta_tilde)
+    return float(grad @ (-sigma_l * loop.Gamma @ theta_hat))
+
+
+def _check_leak(answer):
+    if not callable(answer):
+        return False, ("give a function leak(theta_tilde, theta_hat, sigma_l, b_p) that returns the added term, "
+                       "e.g. lambda theta_tilde, theta_hat, sigma_l, b_p: ...")
+    ml = _ml()
+    loop = ml.ClosedLoop.from_spec(b_p=LEAK_B_P, sign_b=-1.0, Gamma=[8.0, 3.0, 5.0])
+    rng = np.random.default_rng(12)
+    for _ in range(5):
+        theta_hat = rng.normal(size=3) * 2
+        theta_tilde = theta_hat - loop.theta_star
+        right = _leak_chain_rule(theta_tilde, theta_hat, LEAK_SIGMA, loop)
+        got, problem = _as_number(answer(theta_tilde, theta_hat, LEAK_SIGMA, LEAK_B_P), "the term")
+        if problem:
+            return False, problem
+        if not np.isclose(got, right, rtol=1e-6, atol=1e-12):
+            if np.isclose(got, -right, rtol=1e-6):
+                return False, ("the sign is off: either the leakage's minus sign got lost, or you wrote b_p where V "
+                               "has |b_p| (the check uses b_p = -2, where the two differ)")
+            if np.isclose(got, -LEAK_SIGMA * abs(LEAK_B_P) * theta_hat @ theta_hat, rtol=1e-6):
+                return False, "V measures theta_tilde = theta_hat - theta*, so one factor is theta_tilde, not theta_hat"
+            return False, (f"at theta_hat = {np.round(theta_hat, 3)} the term is {right:.4g}, you gave {got:.4g}; "
+                           "differentiate |b_p|/2 theta_tilde' Gamma^-1 theta_tilde along -sigma_l Gamma theta_hat")
+    return True, ("-sigma_l |b_p| theta_tilde' theta_hat; Gamma cancels. Since theta_hat = theta_tilde + theta*, "
+                  "it is at most -sigma_l |b_p| |theta_tilde| (|theta_tilde| - |theta*|): negative once the estimates "
+                  "have drifted farther than |theta*|, which bounds the drift")
+
+
+register(Exercise(
+    name="leakage_term",
+    notebook=NOTEBOOK,
+    level="transfer",
+    prompt=("with leakage, theta_hat_dot = -s_b Gamma omega sigma_e - sigma_l Gamma theta_hat: the term it adds to "
+            "V_dot, as a function leak(theta_tilde, theta_hat, sigma_l, b_p)"),
+    checker=_check_leak,
+    wrong_answers=(
+        lambda theta_tilde, theta_hat, sigma_l, b_p: sigma_l * abs(b_p) * theta_tilde @ theta_hat,
+        lambda theta_tilde, theta_hat, sigma_l, b_p: -sigma_l * b_p * theta_tilde @ theta_hat,
+        lambda theta_tilde, theta_hat, sigma_l, b_p: -sigma_l * abs(b_p) * theta_hat @ theta_hat,
+        -0.1,
+    ),
+    hint="give a function of (theta_tilde, theta_hat, sigma_l, b_p) returning one number",
+))

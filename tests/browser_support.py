@@ -1,0 +1,148 @@
+"""Helpers shared by the real-browser tests (``test_browser.py``: JupyterLab; ``test_voila.py``: the app view).
+
+Chromium comes from Debian's package (found on PATH) and is driven by
+Playwright through ``executable_path``; each test starts its own server on
+127.0.0.1 with private Jupyter settings, and every request that is not for that
+server is aborted (on a closed network it would hang) and recorded. Locally,
+without chromium, the tests skip; under ``CI=true`` they must run. Set
+``MRAC_SCREENSHOT_DIR`` to keep the screenshots and latency tables (the
+README's come from there).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import socket
+import subprocess
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
+EXPLORER = next(iter(sorted(NOTEBOOK_DIR.glob("*explorer*.ipynb"))), None)
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+IN_CI = os.environ.get("CI", "").lower() == "true"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def require_browser():
+    """Playwright's sync API, once the explorer notebook and chromium are there (skip, or under CI raise)."""
+    if EXPLORER is None:
+        if IN_CI:
+            raise RuntimeError(f"CI=true but no explorer notebook (*explorer*.ipynb) in {NOTEBOOK_DIR}")
+        pytest.skip(f"no explorer notebook (*explorer*.ipynb) in {NOTEBOOK_DIR}", allow_module_level=True)
+    if CHROMIUM is None:
+        if IN_CI:
+            raise RuntimeError("CI=true but no chromium on PATH: .ci/run must install Debian's chromium")
+        pytest.skip("no chromium on PATH (apt-get install chromium); the browser test runs in CI",
+                    allow_module_level=True)
+    return pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def private_jupyter_env(root: Path) -> dict:
+    """The environment of a server whose Jupyter configuration, runtime files and settings are all under ``root``."""
+    return dict(os.environ, JUPYTER_CONFIG_DIR=str(root / "config"), JUPYTER_RUNTIME_DIR=str(root / "runtime"),
+                JUPYTERLAB_SETTINGS_DIR=str(root / "settings"), JUPYTERLAB_WORKSPACES_DIR=str(root / "workspaces"))
+
+
+def start_server(cmd, env, cwd, log_path: Path, ready_url: str, name: str, timeout: float = 90):
+    """Start ``cmd`` and wait until ``ready_url`` answers 200; returns ``(process, log file)``."""
+    log = open(log_path, "w")
+    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, cwd=cwd)
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with urllib.request.urlopen(ready_url, timeout=2) as reply:
+                if reply.status == 200:
+                    return proc, log
+        except OSError:
+            pass
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            log.close()
+            raise RuntimeError(f"{name} did not start: {log_path.read_text()[-2000:]}")
+        time.sleep(0.5)
+
+
+def stop_server(proc, log):
+    proc.terminate()
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    log.close()
+
+
+def local_only(context, base: str) -> list:
+    """Abort every request of ``context`` not for ``base``; returns the list the aborted URLs are recorded in."""
+    outside = []
+
+    def route(route):
+        if route.request.url.startswith(base):
+            route.continue_()
+        else:
+            outside.append(route.request.url)
+            route.abort()
+
+    context.route("**/*", route)
+    return outside
+
+
+def shoot(locator, name):
+    image = locator.screenshot()
+    folder = os.environ.get("MRAC_SCREENSHOT_DIR")
+    if folder:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        (Path(folder) / name).write_bytes(image)
+    return image
+
+
+WATCH_FIGURE = """el => {
+    window.__mracChanged = null;
+    if (el.__mracObserver) { el.__mracObserver.disconnect(); }
+    el.__mracObserver = new MutationObserver(() => { window.__mracChanged = performance.now(); });
+    el.__mracObserver.observe(el, {attributes: true, attributeFilter: ["src"]});
+}"""
+
+
+def timed_change(page, figure, act, what, latencies):
+    """Do ``act`` (a key press or click) and measure, in the page, the time until the figure's image changed."""
+    figure.evaluate(WATCH_FIGURE)
+    start = page.evaluate("() => performance.now()")
+    act()
+    page.wait_for_function("() => window.__mracChanged !== null", timeout=30_000)
+    latencies.append((what, page.evaluate("() => window.__mracChanged") - start))
+
+
+def report_latencies(request, latencies, title: str, tsv_name: str):
+    """Print (control, milliseconds) after the test and, with ``MRAC_SCREENSHOT_DIR``, write them as a TSV.
+
+    Speed is reported, never asserted.
+    """
+    reporter = request.config.pluginmanager.getplugin("terminalreporter")
+    capture = request.config.pluginmanager.getplugin("capturemanager")
+    if latencies and reporter is not None:
+        # past pytest's output capture (a fixture's teardown output is otherwise dropped when the test passed)
+        with capture.global_and_fixture_disabled() if capture is not None else contextlib.nullcontext():
+            reporter.write_line("")
+            reporter.write_line(title)
+            for what, ms in latencies:
+                reporter.write_line(f"  {what:<28} {ms:7.0f} ms")
+            worst = max(ms for _, ms in latencies)
+            reporter.write_line(f"  {'slowest':<28} {worst:7.0f} ms")
+    folder = os.environ.get("MRAC_SCREENSHOT_DIR")
+    if folder and latencies:
+        lines = [f"{what}\t{ms:.0f}" for what, ms in latencies]
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        (Path(folder) / tsv_name).write_text("control\tms\n" + "\n".join(lines) + "\n")

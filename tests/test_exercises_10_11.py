@@ -1,0 +1,91 @@
+"""The self-checking exercises of 10_admissible_set and 11_persistent_excitation.
+
+For each exercise: the worked answer is accepted, every registered typical wrong answer is rejected with its own
+message a student can act on, and unreadable input (text, None, the wrong shape) gives a message, never a traceback.
+"""
+
+import numpy as np
+import pytest
+
+import mrac_lesson as ml
+from mrac_lesson.exercises import EXERCISES, check, exercises
+
+NAMES_10 = ["force_error_start", "equivalent_gamma_scale", "error_bound_from_V0", "equivalent_initial_estimate"]
+NAMES_11 = ["frequencies_for_order_three", "step_relation_bm8", "unpinned_direction", "one_frequency_pins_all"]
+LEVELS = ["recall", "apply", "analyse", "transfer"]
+
+
+def _bound():
+    loop = ml.ClosedLoop.from_spec()
+    e0, tt0 = np.array([0.7, -0.4]), -loop.theta_star
+    V0 = 0.5 * e0 @ loop.P @ e0 + 0.5 * 2.0 * tt0 @ np.linalg.solve(loop.Gamma, tt0)
+    return np.sqrt(2 * V0 / np.linalg.eigvalsh(loop.P)[0])
+
+
+#: A right answer to each exercise, worked the way a student would (not read back from the checker).
+RIGHT = {
+    "force_error_start": [3.0, 2.8, -4.0],
+    "equivalent_gamma_scale": 1.0,
+    "error_bound_from_V0": _bound,
+    "equivalent_initial_estimate": [1.2, -0.8, 2.0],
+    "frequencies_for_order_three": 2,
+    "step_relation_bm8": ([2.0, 0.0, 1.0], 1.0),
+    "unpinned_direction": [-0.0788, -0.7049, 0.7049],
+    "one_frequency_pins_all": (1.0, 0.3),
+}
+
+UNREADABLE = ["banana", None, [1.0, 2.0, 3.0, 4.0, 5.0], {"x": 1}, float("nan")]
+
+
+def test_registered_in_order_with_levels():
+    assert [e.name for e in exercises("10_admissible_set")] == NAMES_10
+    assert [e.name for e in exercises("11_persistent_excitation")] == NAMES_11
+    for names in (NAMES_10, NAMES_11):
+        assert [EXERCISES[n].level for n in names] == LEVELS
+
+
+@pytest.mark.parametrize("name", NAMES_10 + NAMES_11)
+def test_right_answer_accepted(name):
+    answer = RIGHT[name]() if callable(RIGHT[name]) else RIGHT[name]
+    verdict = check(name, answer)
+    assert verdict.correct is True, verdict.message
+    assert verdict.message
+
+
+@pytest.mark.parametrize("name, other", [
+    ("unpinned_direction", [0.0788, 0.7049, -0.7049]),          # the opposite direction is the same line
+    ("unpinned_direction", [-0.79, -7.05, 7.05]),               # so is a multiple
+    ("step_relation_bm8", ([-4.0, 0.0, -2.0], -2.0)),           # and a multiple of the relation
+    ("one_frequency_pins_all", (-0.5, 1.2)),                    # any c != 0 and 0 < f <= 2
+    ("error_bound_from_V0", 4.75),                              # within 1 %
+])
+def test_equivalent_right_answers_accepted(name, other):
+    assert check(name, other).correct is True
+
+
+@pytest.mark.parametrize("name", NAMES_10 + NAMES_11)
+def test_wrong_answers_rejected_with_a_message(name):
+    exercise = EXERCISES[name]
+    assert len(exercise.wrong_answers) >= 2
+    messages = set()
+    for wrong in exercise.wrong_answers:
+        verdict = check(name, wrong)
+        assert verdict.correct is False, f"{name} accepted the typical wrong answer {wrong!r}"
+        assert len(verdict.message) > 20 and "could not be checked" not in verdict.message, verdict.message
+        messages.add(verdict.message)
+    assert len(messages) == len(exercise.wrong_answers), f"{name}: each typical mistake should get its own message"
+
+
+@pytest.mark.parametrize("name", NAMES_10 + NAMES_11)
+@pytest.mark.parametrize("junk", UNREADABLE, ids=repr)
+def test_unreadable_answers_get_words_not_tracebacks(name, junk):
+    verdict = check(name, junk)
+    assert verdict.correct is False
+    assert verdict.message and "Traceback" not in verdict.message
+
+
+def test_out_of_range_answers_are_explained():
+    assert "positive" in check("equivalent_gamma_scale", -1.0).message
+    assert "at most" in check("one_frequency_pins_all", (1.0, 50.0)).message
+    assert "zero vector" in check("unpinned_direction", [0, 0, 0]).message
+    assert "whole number" in check("frequencies_for_order_three", 2.5).message

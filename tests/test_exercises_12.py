@@ -1,0 +1,86 @@
+"""The self-checking exercises of 12_beyond_the_theorem.
+
+For each exercise: the worked answer is accepted, every registered typical wrong answer is rejected with a message a
+student can act on (each wrong answer with its own, specific message where the mistake can be told), and unreadable
+input (text, None, the wrong shape, nan, a function that raises) gives a message, never a traceback.
+"""
+
+import numpy as np
+import pytest
+
+from mrac_lesson.exercises import EXERCISES, check, exercises
+from mrac_lesson.exercises import ex12_beyond_the_theorem as ex12
+
+NAMES = ["disturbance_extra_term", "windup_rate", "slower_lag_boundary", "leakage_term"]
+
+#: A right answer to each exercise, worked the way a student would (not read back from the checker).
+RIGHT = {
+    "disturbance_extra_term": -2.0 * (0.2 / 8) * 0.3,
+    "windup_rate": -1.0 * 5.0 * 1.0 * ((0.8 - 1.0) / 8),
+    "slower_lag_boundary": 0.8 / 0.4,
+    "leakage_term": lambda theta_tilde, theta_hat, sigma_l, b_p: -sigma_l * abs(b_p) * theta_tilde @ theta_hat,
+}
+
+#: The words each typical wrong answer's message must contain (the mistake named, not just "wrong").
+WRONG_MESSAGES = {
+    "disturbance_extra_term": ["wrong sign", "left out b_p", "2 b_p", "cancels only the mixed term"],
+    "windup_rate": ["wrong sign", "theta_x1", "e_1"],
+    "slower_lag_boundary": ["DOWN", "tau_a = 0.2", "too small"],
+    "leakage_term": ["sign is off", "sign is off", "theta_tilde", "function"],
+}
+
+UNREADABLE = ["banana", None, [1.0, 2.0], {"x": 1}, float("nan"), True]
+
+
+def test_registered_in_order_with_levels():
+    assert [e.name for e in exercises("12_beyond_the_theorem")] == NAMES
+    assert [EXERCISES[n].level for n in NAMES] == ["recall", "apply", "analyse", "transfer"]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_right_answer_accepted(name):
+    verdict = check(name, RIGHT[name])
+    assert verdict.correct is True, verdict.message
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_each_wrong_answer_gets_its_own_message(name):
+    wrong = EXERCISES[name].wrong_answers
+    assert len(wrong) == len(WRONG_MESSAGES[name])
+    for answer, words in zip(wrong, WRONG_MESSAGES[name]):
+        verdict = check(name, answer)
+        assert verdict.correct is False, f"{name} accepted {answer!r}"
+        assert words in verdict.message, f"{name}: {answer!r} -> {verdict.message!r}, expected {words!r}"
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("answer", UNREADABLE, ids=repr)
+def test_unreadable_answers_get_words(name, answer):
+    verdict = check(name, answer)
+    assert verdict.correct is False and verdict.message and "Traceback" not in verdict.message
+
+
+def test_checkers_use_package_numbers():
+    # the recall answer is the package's diagnostics at the prompt's state; the windup slope is measured
+    assert ex12.disturbance_extra_term() == pytest.approx(-0.015, rel=1e-9)
+    assert ex12.windup_rate() == pytest.approx(0.125, rel=0.01)
+    # the lag boundary of the slower actuator is below the faster one's (the point of the exercise)
+    assert ex12.lag_boundary(0.4) < ex12.lag_boundary(0.2) < ex12.lag_boundary(0.1)
+
+
+def test_tolerances_are_what_the_prompts_say():
+    right = ex12.lag_boundary()
+    assert check("slower_lag_boundary", right * 1.18).correct
+    assert not check("slower_lag_boundary", right * 1.25).correct
+    assert check("windup_rate", ex12.windup_rate() * 1.04).correct
+    assert not check("windup_rate", ex12.windup_rate() * 1.1).correct
+    assert not check("slower_lag_boundary", -2.0).correct
+
+
+def test_leakage_function_that_raises_or_returns_a_vector_gets_words():
+    def broken(theta_tilde, theta_hat, sigma_l, b_p):
+        raise RuntimeError("oops")
+
+    for answer in (broken, lambda tt, th, s, b: -s * abs(b) * tt * th, lambda tt, th, s, b: None):
+        verdict = check("leakage_term", answer)
+        assert verdict.correct is False and verdict.message

@@ -1,0 +1,135 @@
+"""The explorer as an app page: Voila on 127.0.0.1, headless Chromium driven by Playwright, no internet.
+
+``voila 08_explorer.ipynb`` (run in the notebooks folder, whose ``voila.json`` it
+reads) shows the notebook's outputs, the sliders and the figures, and no code.
+Voila's default page links two Font Awesome stylesheets on cdn.jsdelivr.net (and
+through them its web fonts); on a closed network such a request hangs the page.
+``notebooks/voila.json`` serves the page with a Content-Security-Policy that
+allows only the local server, so the browser never sends those requests (the
+widgets' own icon font is bundled and served locally). The test serves a copy of
+the notebook with that ``voila.json``, records and aborts every request that is
+not for the local server, asserts that there was none, waits for the widgets,
+moves the Gamma, b_p and amplitude sliders, flips s_b and checks each change in
+the figure, with the latency reported (and, with ``MRAC_SCREENSHOT_DIR``, written
+to ``app_latency.tsv`` beside the screenshot ``explorer_app.png``).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+
+import pytest
+
+from browser_support import (CHROMIUM, CHROMIUM_ARGS, EXPLORER, NOTEBOOK_DIR, free_port, local_only,
+                             private_jupyter_env, report_latencies, require_browser, shoot, start_server,
+                             stop_server, timed_change)
+
+sync_api = require_browser()
+pytest.importorskip("voila", reason="voila is not installed (the suite extra installs it)")
+
+VOILA_CONFIG = NOTEBOOK_DIR / "voila.json"
+
+#: Collects the Content-Security-Policy refusals: what the page asked for and the browser did not fetch.
+RECORD_CSP = """window.__mracRefused = [];
+document.addEventListener("securitypolicyviolation", e => window.__mracRefused.push(e.blockedURI));"""
+
+
+@pytest.fixture(scope="module")
+def voila_app(tmp_path_factory):
+    """A private Voila serving a copy of the explorer notebook with the suite's voila.json beside it."""
+    assert VOILA_CONFIG.is_file(), f"{VOILA_CONFIG} is missing: the app view needs it to work offline"
+    json.loads(VOILA_CONFIG.read_text())
+    root = tmp_path_factory.mktemp("voila")
+    work = root / "work"
+    work.mkdir()
+    shutil.copy(EXPLORER, work / EXPLORER.name)
+    shutil.copy(VOILA_CONFIG, work / "voila.json")
+    port = free_port()
+    cmd = [sys.executable, "-m", "voila", "--no-browser", "--Voila.ip=127.0.0.1", f"--Voila.port={port}",
+           "--Voila.port_retries=0", EXPLORER.name]
+    base = f"http://127.0.0.1:{port}"
+    proc, log = start_server(cmd, private_jupyter_env(root), work, root / "voila.log",
+                             f"{base}/voila/static/voila.js", "Voila")
+    yield dict(base=base, log=root / "voila.log")
+    stop_server(proc, log)
+
+
+@pytest.fixture(scope="module")
+def app_page(voila_app):
+    base = voila_app["base"]
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        context = browser.new_context(viewport={"width": 1500, "height": 1100})
+        outside = local_only(context, base)  # recorded, then aborted: on a closed network they would hang
+        context.add_init_script(RECORD_CSP)
+        pg = context.new_page()
+        sockets = []
+        pg.on("websocket", lambda ws: sockets.append(ws.url))
+        pg.set_default_timeout(60_000)
+        pg.goto(f"{base}/", timeout=180_000)
+        yield dict(page=pg, outside=outside, sockets=sockets)
+        context.close()
+        browser.close()
+
+
+@pytest.fixture(scope="module")
+def latency_report(request):
+    latencies = []
+    yield latencies
+    report_latencies(request, latencies, "explorer as an app (Voila): key press (or click) to new figure",
+                     "app_latency.tsv")
+
+
+def test_explorer_as_an_app_page_offline(app_page, voila_app, tmp_path, latency_report):
+    page = app_page["page"]
+    app = page.locator(".mrac-explorer").first
+    try:
+        app.wait_for(state="visible", timeout=180_000)
+    except sync_api.Error:
+        page.screenshot(path=str(tmp_path / "page.png"), full_page=True)
+        raise AssertionError(f"the explorer's widgets never rendered; page screenshot in {tmp_path / 'page.png'}; "
+                             f"Voila's log: {voila_app['log'].read_text()[-1500:]}")
+    status = app.locator(".mrac-status")
+    sync_api.expect(status).to_contain_text("final tracking error", timeout=60_000)
+    sync_api.expect(status).to_contain_text("3.254e-06")
+
+    # an app page: the outputs and the widgets, no code
+    assert page.locator(".jp-InputArea-editor, .jp-InputArea .cm-editor").count() == 0, "the page shows code cells"
+    assert "ml.explorer.Explorer()" not in page.content(), "the notebook's code should not be in the page"
+
+    figure = app.locator(".mrac-figure").first
+    # the view a student scrolls to: the heading "Your explorer", its line of text, the explorer
+    heading = page.locator("h2", has_text="Your explorer")
+    (heading.first if heading.count() else app).evaluate("el => el.scrollIntoView({block: 'start'})")
+    page.wait_for_timeout(300)
+    png = figure.screenshot()
+    shoot(page, "explorer_app.png")  # the viewport: the app view as a student sees it
+
+    controls = [("Gamma x1 slider", ".mrac-gamma-0"), ("Gamma scale", ".mrac-gamma-scale"),
+                ("b_p slider", ".mrac-b-p"), ("amplitude slider", ".mrac-ref-amplitude")]
+    for what, selector in controls:
+        handle = app.locator(f"{selector} .noUi-handle").first
+        handle.focus()
+        for step in (1, 2):
+            timed_change(page, figure, lambda: handle.press("ArrowLeft"), f"{what}, step {step}", latency_report)
+        page.wait_for_timeout(300)
+        new_png = figure.screenshot()
+        assert new_png != png, f"the figure did not change after moving the {what}"
+        png = new_png
+        assert "Internal error" not in status.inner_text()
+
+    timed_change(page, figure, lambda: app.locator(".mrac-sign-b button", has_text="-1").click(), "s_b flip to -1",
+                 latency_report)
+    sync_api.expect(status).to_contain_text("diverged at t =", timeout=30_000)
+    sync_api.expect(status).to_contain_text("implemented sign opposite to sgn b_p")
+    page.wait_for_timeout(300)
+    assert figure.screenshot() != png, "the figure did not change after the s_b flip"
+
+    refused = page.evaluate("() => window.__mracRefused")
+    print(f"\nrefused by the page's Content-Security-Policy (never requested): {refused}")
+    outside_sockets = [url for url in app_page["sockets"] if not url.startswith(voila_app["base"].replace("http", "ws"))]
+    assert app_page["outside"] == [], f"the app page asked hosts other than the local server: {app_page['outside']}"
+    assert outside_sockets == [], f"the app page opened websockets elsewhere: {outside_sockets}"
+
