@@ -28,8 +28,10 @@ state, against a tolerance scaled by the size of the state,
 * ``1e-12`` for the plain script: the same RK4 steps on the same grid, so only
   rounding can differ;
 * ``1e-6`` for the three adaptive integrators: they solve the same equations
-  by other methods, so they differ by their own tolerance and by RK4's
-  truncation error at ``dt = 0.002 s`` (about ``1e-9`` for the example).
+  by other methods, so they differ mainly by their own tolerances (RK4's own
+  error at ``dt = 0.002 s``, measured by halving the step in
+  ``09_five_environments``, is about ``6e-12`` for the example and ``3e-9`` on
+  the wrong-sign run up to 1.3 s).
 
 :func:`rhs_check` adds a sixth, step-free evaluation: sympy's right-hand side
 against the compiled one at random states (to ``1e-12``).

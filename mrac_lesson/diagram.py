@@ -68,6 +68,17 @@ class BlockDiagram:
     sign_b: float | None = None
 
 
+
+def _blank_canvas(ax):
+    """A 10 x 6 drawing area with equal scales and no axes, for the block figures."""
+    ax.set_xlim(0.0, 10.0)
+    ax.set_ylim(0.0, 6.0)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+
 def _law_title(sign_b) -> str:
     return "adaptive law" if sign_b is None else rf"adaptive law, $s_b = {int(sign_b):+d}$"
 
@@ -110,13 +121,7 @@ def draw_block_diagram(ax, sign_b=None) -> BlockDiagram:
     """
     sign = None if sign_b is None else as_sign(sign_b, "sign_b")
     diagram = BlockDiagram(sign_b=sign)
-    ax.set_xlim(0.0, 10.0)
-    ax.set_ylim(0.0, 6.0)
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    for spine in ax.spines.values():
-        spine.set_visible(False)
+    _blank_canvas(ax)
 
     # ---- blocks: name -> (centre x, centre y, width, height, text)
     layout = {
@@ -237,13 +242,7 @@ def draw_block_wiring(ax) -> BlockWiring:
         The patches, texts and wires drawn, by name, and which block each signal leaves and enters.
     """
     wiring = BlockWiring()
-    ax.set_xlim(0.0, 10.0)
-    ax.set_ylim(0.0, 6.0)
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    for spine in ax.spines.values():
-        spine.set_visible(False)
+    _blank_canvas(ax)
     layout = {  # name -> (centre x, centre y, width, height, text)
         "reference_model": (5.2, 5.15, 3.4, 1.0,
                             "reference_model: ct.ss\n" + r"$\dot x_m = A_m x_m + b_m b_0 r$"),

@@ -44,6 +44,8 @@ def test_the_blocks_are_joined_by_the_lessons_signal_names():
     assert outputs == set(bd.SIGNALS) - {"r"} and inputs == set(bd.SIGNALS)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an input left unconnected, or an unused output, warns
+        # (python-control itself sets array shapes, which numpy 2.5 deprecates: not a wiring fault)
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
         system = bd.loop_system()
     assert system.input_labels == ["r"]
     assert system.state_labels == (["plant_x[0]", "plant_x[1]", "reference_model_x_m[0]", "reference_model_x_m[1]"]

@@ -89,3 +89,19 @@ def test_out_of_range_answers_are_explained():
     assert "at most" in check("one_frequency_pins_all", (1.0, 50.0)).message
     assert "zero vector" in check("unpinned_direction", [0, 0, 0]).message
     assert "whole number" in check("frequencies_for_order_three", 2.5).message
+
+
+@pytest.mark.parametrize("name, wrong, words", [
+    ("force_error_start", [-6.0, -5.6, 8.0], "theta* itself"),              # theta*, not phi(0)
+    ("force_error_start", [1.5, 1.4, -2.0], "lesson's b_p = 2"),            # theta_tilde(0) of the lesson's gain
+    ("force_error_start", [3.0, 2.8, 4.0], "sign of phi_r"),                # one sign wrong
+    ("equivalent_gamma_scale", 2.0, "product"),                            # the product itself
+    ("error_bound_from_V0", 22.4986, "square root"),                        # the bound on ||e||^2
+    ("error_bound_from_V0", 3.613, "|b_p| = 2 is missing"),                 # V(0) without |b_p|
+    ("equivalent_initial_estimate", [-4.2, -4.4, 6.5], "theta_tilde(0) equal"),
+    ("step_relation_bm8", ([2.0, 0.0, 1.0], 2.5), "weights are right"),     # right normal, wrong offset
+])
+def test_typical_mistakes_get_specific_messages(name, wrong, words):
+    verdict = check(name, wrong)
+    assert verdict.correct is False
+    assert words in verdict.message, verdict.message

@@ -224,6 +224,9 @@ def test_setup_py_ships_the_same_patterns():
     names = {node.id for node in ast.walk(tree) if isinstance(node, ast.Name)}
     assert "shipped_patterns" in names
     namespace = {"__file__": str(ROOT / "setup.py")}
-    source = (ROOT / "setup.py").read_text().split("\nsetup(")[0]
-    exec(compile(source, "setup.py", "exec"), namespace)
+    # setup.py without its setuptools import and its setup() call (a venv of Python 3.12+ has no setuptools)
+    body = [node for node in tree.body
+            if not (isinstance(node, ast.ImportFrom) and node.module == "setuptools")
+            and not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Call))]
+    exec(compile(ast.Module(body=body, type_ignores=[]), "setup.py", "exec"), namespace)
     assert tuple(namespace["shipped_patterns"]()) == notebook_copies.SHIPPED_PATTERNS

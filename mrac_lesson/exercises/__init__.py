@@ -162,6 +162,51 @@ def read_number(answer) -> float | None:
     return float(value)
 
 
+def answer_number(answer, what: str, *, parse_text: bool = False):
+    """``(value, None)`` for an answer that is one finite real number, else ``(None, message)`` in words.
+
+    ``parse_text=True`` also reads a number written as text (``"1.5"``).
+    """
+    if answer is None:
+        return None, f"the answer is None: give {what} as a number (a function that forgot to return?)"
+    if isinstance(answer, (bool, np.bool_)):
+        return None, f"give {what} as a number, not True/False"
+    if isinstance(answer, (str, bytes)):
+        try:
+            if not parse_text:
+                raise ValueError
+            answer = float(answer)
+        except ValueError:
+            return None, f"give {what} as a number (e.g. 1.5), not the text {answer!r}"
+    try:
+        value = np.asarray(answer, dtype=float)
+    except (TypeError, ValueError):
+        return None, f"give {what} as one number; could not read {short_repr(answer)}"
+    if value.size != 1:
+        return None, f"give {what} as ONE number; you gave {value.size} values"
+    value = float(value.reshape(()))
+    if not np.isfinite(value):
+        return None, f"give {what} as a finite number, not {value}"
+    return value, None
+
+
+def answer_vector(answer, n: int, what: str, names: str = "theta_x1, theta_x2, theta_r"):
+    """``(array, None)`` for an answer that is ``n`` finite real numbers, else ``(None, message)`` in words."""
+    if answer is None:
+        return None, f"the answer is None: give {what} as {n} numbers (a function that forgot to return?)"
+    if isinstance(answer, (str, bytes, dict)):
+        return None, f"give {what} as {n} numbers, e.g. [0.1, -0.2, 0.3], not {type(answer).__name__}"
+    try:
+        value = np.asarray(answer, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return None, f"give {what} as {n} numbers; could not read {short_repr(answer)}"
+    if value.size != n:
+        return None, f"give {what} as {n} numbers ({names}); you gave {value.size}"
+    if not np.all(np.isfinite(value)):
+        return None, f"{what} must be finite numbers"
+    return value, None
+
+
 def _load_all() -> None:
     """Import every ``ex*`` module of this package (each registers its notebook's exercises)."""
     import importlib

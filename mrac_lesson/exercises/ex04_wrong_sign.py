@@ -8,11 +8,14 @@ hard-coded result.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import lru_cache, partial
 
 import numpy as np
 
-from . import Exercise, register
+from . import Exercise, answer_number, answer_vector, register
+_as_number = partial(answer_number, parse_text=True)  # reads "1.5" too
+_as_vector = answer_vector
+
 
 NOTEBOOK = "04_wrong_sign"
 
@@ -32,44 +35,8 @@ def _ml():
     return mrac_lesson
 
 
-def _as_number(answer, what):
-    """``(value, None)`` or ``(None, message)`` for an answer that should be one real number."""
-    if answer is None:
-        return None, f"the answer is None: give {what} as a number (a function that forgot to return?)"
-    if isinstance(answer, (bool, np.bool_)):
-        return None, f"give {what} as a number, not True/False"
-    if isinstance(answer, str):
-        try:
-            answer = float(answer)
-        except ValueError:
-            return None, f"give {what} as a number (e.g. 1.5), not the text {answer!r}"
-    try:
-        value = np.asarray(answer, dtype=float)
-    except (TypeError, ValueError):
-        return None, f"give {what} as one number; could not read {answer!r}"
-    if value.size != 1:
-        return None, f"give {what} as ONE number; you gave {value.size} values"
-    value = float(value.reshape(()))
-    if not np.isfinite(value):
-        return None, f"give {what} as a finite number, not {value}"
-    return value, None
 
 
-def _as_vector(answer, n, what):
-    """``(array, None)`` or ``(None, message)`` for an answer that should be ``n`` real numbers."""
-    if answer is None:
-        return None, f"the answer is None: give {what} as {n} numbers (a function that forgot to return?)"
-    if isinstance(answer, str):
-        return None, f"give {what} as {n} numbers, e.g. [0.1, -0.2, 0.3], not text"
-    try:
-        value = np.asarray(answer, dtype=float).ravel()
-    except (TypeError, ValueError):
-        return None, f"give {what} as {n} numbers; could not read {answer!r}"
-    if value.size != n:
-        return None, f"give {what} as {n} numbers (theta_x1, theta_x2, theta_r); you gave {value.size}"
-    if not np.all(np.isfinite(value)):
-        return None, f"{what} must be finite numbers"
-    return value, None
 
 
 # -- 1. recall: the coefficient of the mixed term --------------------------------------------------------------

@@ -34,6 +34,14 @@ def _lyap_cases():
     return A_m, right, transposed
 
 
+def _lesson_P():
+    from ..design import lyapunov_matrix
+    from ..spec import LESSON_EXAMPLE
+    from ..systems import companion_matrix
+
+    return lyapunov_matrix(companion_matrix(LESSON_EXAMPLE.a_m))
+
+
 def _matrix(answer, shape):
     if isinstance(answer, (str, bytes, dict)) or answer is None:
         return None
@@ -66,6 +74,9 @@ def _check_ct_lyap(answer):
                        "+Q; the -Q belongs to scipy's solve_continuous_lyapunov, not to ct.lyap.")
     if _close(P, -transposed):
         return False, "both the transpose and the sign are off: call ct.lyap(A_m.T, Q) with +Q."
+    if _close(P, _lesson_P()):
+        return False, ("that is the lesson's P, for the model A_m = [[0, 1], [-4, -4]]; this exercise's model is "
+                       "A_m = [[0, 1], [-3, -4]]: call ct.lyap(A_m_new.T, Q) with the new matrix.")
     if not _close(P, P.T):
         return False, "a Lyapunov matrix for a symmetric Q is symmetric; yours is not."
     residual = A_m.T @ P + P @ A_m
@@ -115,22 +126,35 @@ def _check_tolerances(answer):
     adaptive = [k for k in TOLERANCE_ENVIRONMENTS if k != "plain script"]
     if all(ok.values()):
         return True, ("the plain script repeats the core's RK4 steps on the same grid, so only rounding separates "
-                      "them (1e-12); the three adaptive integrators take other steps, so they differ by RK4's "
-                      "truncation error at dt = 0.002 s (about 1e-9) plus their own tolerances (1e-6 leaves room).")
+                      "them (1e-12); the three adaptive integrators take other steps, so they differ by their own "
+                      "integration error (set by their tolerances) plus RK4's truncation error at dt = 0.002 s: "
+                      "5e-11 to 7e-8 in the table, and 1e-6 leaves room.")
     if not ok["plain script"] and all(values[k] < right[k] / 10 for k in adaptive):
         return False, ("the adaptive integrators cannot meet a rounding-level tolerance: they take other steps than "
-                       "RK4, and RK4 itself is off the exact solution by its truncation error (about 1e-9 at "
-                       "dt = 0.002 s). Give them about 1e-6, and the plain script the tight one.")
+                       "RK4, so their own integration errors (rtol 1e-8 or 1e-10) and RK4's truncation error "
+                       "separate them from the core, by 5e-11 to 7e-8 in the table. Give them about 1e-6, and the "
+                       "plain script the tight one.")
     if ok["plain script"] and all(values[k] < right[k] / 10 for k in adaptive):
-        return False, ("the plain script's tolerance is right; the adaptive ones are too tight: RK4 is off the "
-                       "exact solution by its truncation error, about 1e-9 at dt = 0.002 s, so no other integrator "
-                       "can match it to rounding.")
+        return False, ("the plain script's tolerance is right; the adaptive ones are too tight: an integrator that "
+                       "takes other steps differs from RK4 by its own error (set by its rtol) plus RK4's truncation "
+                       "error, up to 7e-8 in the table's three loops, so none can match the core to rounding.")
     if not ok["plain script"] and values["plain script"] > right["plain script"]:
         return False, ("the plain script's tolerance is too loose: it takes the same RK4 steps on the same grid as "
                        "the core, so any difference above rounding (about 1e-12) is a bug worth catching.")
-    wrong = [k for k in TOLERANCE_ENVIRONMENTS if not ok[k]]
-    return False, (f"check {', '.join(repr(k) for k in wrong)}: the same arithmetic needs a rounding-level "
-                   "tolerance, a different integrator one that covers RK4's truncation error.")
+    tight = [k for k in TOLERANCE_ENVIRONMENTS if k != "plain script" and not ok[k] and values[k] < right[k]]
+    loose = [k for k in TOLERANCE_ENVIRONMENTS if k != "plain script" and not ok[k] and values[k] > right[k]]
+    notes = []
+    if not ok["plain script"]:
+        notes.append(f"'plain script' at {values['plain script']:g} is too tight: the same steps done in another "
+                     "order still differ by rounding, about 5e-15 here, so a mark at the rounding floor fails by "
+                     "chance")
+    if tight:
+        notes.append(f"{', '.join(repr(k) for k in tight)} are too tight: another integrator differs from RK4 by its "
+                     "own error plus RK4's, up to 7e-8 in the table")
+    if loose:
+        notes.append(f"{', '.join(repr(k) for k in loose)} are too loose: the integrators agree to better than "
+                     "1e-7, so such a wide mark would let through a real discrepancy thousands of times larger")
+    return False, "; ".join(notes) + "."
 
 
 register(Exercise(
@@ -204,6 +228,9 @@ def _check_wrong_sign_factor(answer):
     if _close(given, 0 * right):
         return False, ("zero is the right-sign case; here s_hat = +1 while b_p < 0, so the two mixed terms add "
                        "instead of cancelling.")
+    if np.ptp(given) == 0 and np.ptp(right) != 0:
+        return False, ("c is not a fixed number: it is made of the plant's gain b_p and the implemented sign, so "
+                       "your expression must contain b_p.")
     if _close(given, gains):
         return False, "you kept one half only: the error model gives b_p, and the law adds -|b_p| s_hat = b_p again."
     return False, "write b_p - |b_p| s_hat with s_hat = +1 and |b_p| = -b_p (b_p < 0), then simplify."
@@ -234,6 +261,9 @@ def _repairing_sign():
 def _check_repairing_sign(answer):
     value = read_number(answer)
     if value is None:
+        if isinstance(answer, str):
+            return False, ("give the sign as a number, not as text: answer = 1 or answer = -1 (no quotes), "
+                           f"got {answer!r}")
         return False, f"give the implemented sign s_b as one number, +1 or -1, got {short_repr(answer)}"
     right, b_p = _repairing_sign()
     if value == right:

@@ -11,7 +11,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import Exercise, register
+from . import Exercise, answer_number as _as_number, answer_vector as _as_vector, register
 
 NOTEBOOK = "10_admissible_set"
 
@@ -30,39 +30,8 @@ def _ml():
     return mrac_lesson
 
 
-def _as_number(answer, what):
-    """``(value, None)`` or ``(None, message)`` for an answer that should be one real number."""
-    if answer is None:
-        return None, f"the answer is None: give {what} as a number (a function that forgot to return?)"
-    if isinstance(answer, (bool, np.bool_, str, bytes)):
-        return None, f"give {what} as a number, e.g. 1.5, not {answer!r}"
-    try:
-        value = np.asarray(answer, dtype=float)
-    except (TypeError, ValueError):
-        return None, f"give {what} as one number; could not read {answer!r}"
-    if value.size != 1:
-        return None, f"give {what} as ONE number; you gave {value.size} values"
-    value = float(value.reshape(()))
-    if not np.isfinite(value):
-        return None, f"give {what} as a finite number, not {value}"
-    return value, None
 
 
-def _as_vector(answer, n, what):
-    """``(array, None)`` or ``(None, message)`` for an answer that should be ``n`` real numbers."""
-    if answer is None:
-        return None, f"the answer is None: give {what} as {n} numbers"
-    if isinstance(answer, (str, bytes, dict)):
-        return None, f"give {what} as {n} numbers, e.g. [0.1, -0.2, 0.3], not {type(answer).__name__}"
-    try:
-        value = np.asarray(answer, dtype=float).ravel()
-    except (TypeError, ValueError):
-        return None, f"give {what} as {n} numbers; could not read {answer!r}"
-    if value.size != n:
-        return None, f"give {what} as {n} numbers (theta_x1, theta_x2, theta_r); you gave {value.size}"
-    if not np.all(np.isfinite(value)):
-        return None, f"{what} must be finite numbers"
-    return value, None
 
 
 def _gamma(g):
@@ -100,6 +69,20 @@ def _check_force_error(answer):
                        f"{FORCE_B_P:g}.")
     if np.allclose(value, 0.0, atol=1e-12):
         return False, "theta_hat(0) is 0, but theta_tilde(0) = theta_hat(0) - theta* is not: theta* is not 0."
+    if np.allclose(value, theta_star, rtol=1e-6, atol=1e-9):
+        return False, (f"that is theta* itself (at b_p = {FORCE_B_P:g}). phi(0) = b_p theta_tilde(0) with "
+                       "theta_tilde(0) = theta_hat(0) - theta* = -theta*: change the sign and multiply by b_p.")
+    lesson_star = np.asarray(_ml().ClosedLoop.from_spec().theta_star)
+    if np.allclose(value, -lesson_star, rtol=1e-6, atol=1e-9):
+        return False, (f"that is theta_tilde(0) = -theta* of the lesson's b_p = 2, without the factor b_p. theta* "
+                       f"changes with b_p: recompute it at b_p = {FORCE_B_P:g}, then multiply by b_p.")
+    if np.allclose(value, -FORCE_B_P * lesson_star, rtol=1e-6, atol=1e-9):
+        return False, (f"you multiplied by b_p = {FORCE_B_P:g} but used theta* of the lesson's b_p = 2; theta* changes "
+                       f"with b_p: recompute it at b_p = {FORCE_B_P:g}.")
+    if np.allclose(np.abs(value), np.abs(right), rtol=1e-6, atol=1e-9):
+        wrong = [name for name, v, r in zip(("phi_x1", "phi_x2", "phi_r"), value, right) if np.sign(v) != np.sign(r)]
+        return False, (f"the sizes are right, the sign of {', '.join(wrong)} is not: phi(0) = -b_p theta* = "
+                       "-(a_p - a_m, b_m), so every component has the sign opposite to theta*.")
     return False, (f"not phi(0). Compute theta* = ((a_p - a_m) / b_p, b_m / b_p) for b_p = {FORCE_B_P:g}, then "
                    "phi(0) = b_p (0 - theta*).")
 
@@ -128,6 +111,9 @@ def _check_equivalent_scale(answer):
         return True, (f"with g = {value:g} at b_p = {EQUIVALENT_TO_B_P:g}, |b_p| g = {EQUIVALENT_TO_B_P * value:g} "
                       f"= {b_from:g}·{g_from:g}: the simulated e(t) is the same at every sample.")
     product = b_from * g_from
+    if np.isclose(value, product) and not np.isclose(product, g_from):
+        return False, (f"{value:g} is the product |b_p| g = {b_from:g}·{g_from:g} itself. The scale g at "
+                       f"b_p = {EQUIVALENT_TO_B_P:g} must give that product: divide it by {EQUIVALENT_TO_B_P:g}.")
     if np.isclose(value, g_from):
         return False, (f"the same g gives |b_p| g = {EQUIVALENT_TO_B_P * value:g}, not {product:g}: the larger "
                        "gain adapts faster. Keep the product, not g.")
@@ -168,6 +154,10 @@ def _check_error_bound(answer):
         return False, problem
     V0, V0_e, lo, hi = error_bound_parts()
     right = np.sqrt(2 * V0 / lo)
+    loop = _ml().ClosedLoop.from_spec()
+    b_p, tt0 = abs(loop.plant.b_p), -np.asarray(loop.theta_star)
+    V0_no_b = V0_e + (V0 - V0_e) / b_p                         # the factor |b_p| of the parameter part left out
+    V0_gamma = V0_e + 0.5 * b_p * tt0 @ np.asarray(loop.Gamma) @ tt0   # Gamma where Gamma^-1 belongs
     if np.isclose(value, right, rtol=0.01):
         peak = float(np.max(np.linalg.norm(_ml().simulate().e, axis=1)))
         return True, (f"sqrt(2 V(0) / lambda_min(P)) = {right:.4g}; the simulated run's largest ||e|| is {peak:.3g}, "
@@ -180,6 +170,15 @@ def _check_error_bound(answer):
     if np.isclose(value, np.sqrt(2 * V0_e / lo), rtol=0.01):
         return False, ("you kept only the error part of V(0). V(0) also holds 1/2 |b_p| theta_tilde'Gamma^-1 "
                        "theta_tilde, and that energy can move into e.")
+    if np.isclose(value, 2 * V0 / lo, rtol=0.01):
+        return False, ("that is the bound on ||e||^2: 2 V(0) / lambda_min(P) bounds the square of the norm; take the "
+                       "square root.")
+    if np.isclose(value, np.sqrt(2 * V0_no_b / lo), rtol=0.01):
+        return False, ("the parameter part of V(0) is 1/2 |b_p| theta_tilde'Gamma^-1 theta_tilde: the factor "
+                       "|b_p| = 2 is missing.")
+    if np.isclose(value, np.sqrt(2 * V0_gamma / lo), rtol=0.01):
+        return False, ("you used Gamma where its inverse belongs: the parameter part of V is 1/2 |b_p| theta_tilde' "
+                       "Gamma^-1 theta_tilde (a large adaptation gain stores little energy).")
     if np.isclose(value, np.linalg.norm([0.7, -0.4]), rtol=0.01):
         return False, "||e(0)|| is not a bound: e may grow above its start while V falls (energy moves from theta_tilde)."
     return False, (f"not the bound. V(0) = 1/2 e0'P e0 + 1/2 |b_p| theta*'Gamma^-1 theta* (theta_hat(0) = 0), then "
@@ -210,6 +209,11 @@ def _check_equivalent_theta0(answer):
         return True, (f"theta0' = (b_p / b_p') theta0 = {np.round(value, 6).tolist()}: the same phi(0) = b_p theta0 - "
                       "b_p theta*, and the simulated e(t) agree at every sample.")
     theta_from = np.asarray(theta_from)
+    star_from = np.asarray(_ml().ClosedLoop.from_spec(b_p=b_from).theta_star)
+    star_to = np.asarray(_ml().ClosedLoop.from_spec(b_p=b_to).theta_star)
+    if np.allclose(value, theta_from - star_from + star_to):
+        return False, ("you kept theta_tilde(0) equal. What e(t) sees is phi(0) = b_p theta_tilde(0): keep "
+                       "b_p theta_hat(0) - b_p theta* equal instead (b_p theta* is the same at both gains).")
     if np.allclose(value, theta_from):
         return False, ("the same theta0 gives a different phi(0) = b_p (theta0 - theta*): b_p theta* is the same for "
                        "both gains, b_p theta0 is not.")

@@ -141,9 +141,13 @@ def _check_step_relation(answer):
         return False, ("theta_x1 + theta_r is the lesson's relation because there x1 = 1 at rest. With b_m = 8 the "
                        "model settles at x1 = b_m / a_m1 = 2: theta_x1 multiplies x1, so its weight is 2, and the "
                        "right-hand side changes too.")
+    if np.allclose(w / w[np.argmax(np.abs(w))], fit.normal / fit.normal[np.argmax(np.abs(fit.normal))]):
+        return False, (f"the weights are right (proportional to omega_ss = {fit.normal.tolist()}); d is not. d must be "
+                       "w . theta*, with theta* = ((a_p - a_m) / b_p, b_m / b_p) for b_m = 8: the input that holds "
+                       "the plant at rest.")
     if abs(w[1]) > 1e-9 * np.abs(w).max():
         return False, "theta_x2 has no weight: x2 = 0 at rest, so the step says nothing about theta_x2."
-    return False, ("the weights are right in kind but not the plane. At rest omega = (x1, 0, 1); require "
+    return False, ("not the plane: the weights should be the steady-state regressor. At rest omega = (x1, 0, 1); require "
                    "theta' omega = theta*' omega, with theta* = ((a_p - a_m) / b_p, b_m / b_p).")
 
 
@@ -182,8 +186,8 @@ def _check_unpinned(answer):
     if np.allclose(value / norm, [0, 1, 0]) or np.allclose(value / norm, [0, -1, 0]):
         return False, ("theta_x2 alone is what a STEP leaves free (x2 = 0 at rest); under a sine x2 oscillates, so "
                        "theta_x2 is seen.")
-    return False, (f"not free: that direction has a component {cosine:.2f} (as a cosine) along the free one, the "
-                   "rest is pinned. Compute v = steady_regressor(spec, 0.3) and take a vector orthogonal to Re v and "
+    return False, (f"not free: the cosine of the angle between your vector and the free direction is {cosine:.2f} "
+                   "(1 would be along it); the rest of your vector is pinned by the sine. Compute v = steady_regressor(spec, 0.3) and take a vector orthogonal to Re v and "
                    "Im v (a cross product).")
 
 

@@ -11,7 +11,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import Exercise, register
+from . import Exercise, answer_number as _as_number, register
 
 NOTEBOOK = "12_beyond_the_theorem"
 
@@ -32,24 +32,6 @@ def _ml():
     return mrac_lesson
 
 
-def _as_number(answer, what):
-    """``(value, None)`` or ``(None, message)`` for an answer that should be one real number."""
-    if answer is None:
-        return None, f"the answer is None: give {what} as a number (a function that forgot to return?)"
-    if isinstance(answer, (bool, np.bool_)):
-        return None, f"give {what} as a number, not True/False"
-    if isinstance(answer, str):
-        return None, f"give {what} as a number (e.g. 0.5), not the text {answer!r}"
-    try:
-        value = np.asarray(answer, dtype=float)
-    except (TypeError, ValueError):
-        return None, f"give {what} as one number; could not read {answer!r}"
-    if value.size != 1:
-        return None, f"give {what} as ONE number; you gave {value.size} values"
-    value = float(value.reshape(()))
-    if not np.isfinite(value):
-        return None, f"give {what} as a finite number, not {value}"
-    return value, None
 
 
 # -- 1. recall: the extra term of a disturbance ----------------------------------------------------------------
@@ -75,9 +57,15 @@ def _check_extra(answer):
         return True, (f"b_p sigma_e d = {right:.4g}. It is negative here because b_p < 0 and sigma_e d > 0; "
                       "at other states it is positive. No sign is fixed, and the law cannot cancel it.")
     if np.isclose(value, -right, rtol=1e-3):
-        return False, "right size, wrong sign: the term carries b_p itself (here -2), not |b_p|"
+        return False, ("right size, wrong sign: the term carries b_p itself (here -2), not |b_p|; and e = x - x_m "
+                       "(plant minus model), so sigma_e > 0 here")
     if np.isclose(value, right / EXTRA_STATE["b_p"], rtol=1e-3):
         return False, "you left out b_p: the disturbance enters the error equation as b_p b0 d, like the input"
+    if np.isclose(value, right / EXTRA_STATE["d"], rtol=1e-3):
+        return False, "you left out d: the term is b_p sigma_e d, with d = 0.3 here"
+    if np.isclose(value, 8 * right, rtol=1e-3):
+        return False, ("you used e_1 = 0.2 where sigma_e = e^T P b0 belongs: sigma_e = e_1 / 8 + 5 e_2 / 32 = 0.025, "
+                       "eight times smaller")
     if np.isclose(value, 2 * right, rtol=1e-3):
         return False, "twice too large: 2 b_p belongs to the wrong-sign mixed term, not to the disturbance's term"
     if np.isclose(value, 0.0, atol=1e-9):
@@ -120,6 +108,9 @@ def _check_windup(answer):
                        "minus sign, theta_r_dot = -s_b Gamma_r r sigma_e")
     if abs(value - right * 8 * 0.8 / 5) <= WINDUP_TOLERANCE * abs(right):
         return False, "that is the slope of theta_x1 (gain 8, regressor x1 = 0.8); theta_r has gain 5 and r = 1"
+    if abs(value - right * 8 / 5) <= WINDUP_TOLERANCE * abs(right):
+        return False, ("you used the gain 8; theta_r is the last estimate, and its entry of Gamma = diag(8, 8, 5) "
+                       "is 5 (the regressor r = 1)")
     if abs(value - right * 8) <= 0.1 * abs(right * 8):
         return False, "you used e_1 where sigma_e = e^T P b0 belongs: sigma_e = e_1 / 8 + 5 e_2 / 32"
     return False, ("at rest under the limit x_1 = b_p u_max / a_1 = 0.8, so e = (-0.2, 0); then "
@@ -162,7 +153,8 @@ def _check_lag(answer):
             return False, "that is the boundary for tau_a = 0.2 s: the lag's size does matter, look at the map's trend"
         return False, ("too large: a slower actuator lets the adaptation outrun it sooner, so the boundary moves "
                        "DOWN as tau_a grows, not up")
-    return False, "too small: the boundary falls roughly like 1/tau_a, not faster; compare tau_a = 0.1 and 0.2 on the map"
+    return False, ("too small: the boundary falls roughly like 1/tau_a, not faster; compare tau_a = 0.1 and 0.2 "
+                   "on the map")
 
 
 register(Exercise(
@@ -201,6 +193,12 @@ def _check_leak(answer):
             if np.isclose(got, -right, rtol=1e-6):
                 return False, ("the sign is off: either the leakage's minus sign got lost, or you wrote b_p where V "
                                "has |b_p| (the check uses b_p = -2, where the two differ)")
+            if np.isclose(got, right / abs(LEAK_B_P), rtol=1e-6):
+                return False, ("you left out |b_p|: the estimates' part of V is |b_p|/2 theta_tilde' Gamma^-1 "
+                               "theta_tilde, so its gradient carries |b_p| (the check uses b_p = -2)")
+            if np.isclose(got, -LEAK_SIGMA * abs(LEAK_B_P) * theta_tilde @ theta_tilde, rtol=1e-6):
+                return False, ("the leak in the law is -sigma_l Gamma theta_hat, the estimate itself, so the second "
+                               "factor is theta_hat, not theta_tilde")
             if np.isclose(got, -LEAK_SIGMA * abs(LEAK_B_P) * theta_hat @ theta_hat, rtol=1e-6):
                 return False, "V measures theta_tilde = theta_hat - theta*, so one factor is theta_tilde, not theta_hat"
             return False, (f"at theta_hat = {np.round(theta_hat, 3)} the term is {right:.4g}, you gave {got:.4g}; "
