@@ -125,6 +125,36 @@ def timed_change(page, figure, act, what, latencies):
     latencies.append((what, page.evaluate("() => window.__mracChanged") - start))
 
 
+def move_sliders_and_flip_sign(page, app, figure, status, sliders, latencies):
+    """Two key presses on each slider of ``sliders`` ((label, CSS class) pairs), then the s_b flip to -1.
+
+    Each change must change the figure, be timed into ``latencies``, and leave no internal error; the flip
+    must report the divergence and the wrong sign. Returns the figure's last screenshot.
+    """
+    from playwright import sync_api  # (imported by require_browser() before any test gets here)
+
+    png = figure.screenshot()
+    for what, selector in sliders:
+        handle = app.locator(f"{selector} .noUi-handle").first
+        handle.focus()
+        for step in (1, 2):
+            timed_change(page, figure, lambda: handle.press("ArrowLeft"), f"{what}, step {step}", latencies)
+        page.wait_for_timeout(300)
+        new_png = figure.screenshot()
+        assert new_png != png, f"the figure did not change after moving the {what}"
+        png = new_png
+        assert "Internal error" not in status.inner_text()
+
+    timed_change(page, figure, lambda: app.locator(".mrac-sign-b button", has_text="-1").click(), "s_b flip to -1",
+                 latencies)
+    sync_api.expect(status).to_contain_text("diverged at t =", timeout=30_000)
+    sync_api.expect(status).to_contain_text("implemented sign opposite to sgn b_p")
+    page.wait_for_timeout(300)
+    new_png = figure.screenshot()
+    assert new_png != png, "the figure did not change after the s_b flip"
+    return new_png
+
+
 def report_latencies(request, latencies, title: str, tsv_name: str):
     """Print (control, milliseconds) after the test and, with ``MRAC_SCREENSHOT_DIR``, write them as a TSV.
 

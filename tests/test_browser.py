@@ -16,8 +16,8 @@ import sys
 
 import pytest
 
-from browser_support import (CHROMIUM, CHROMIUM_ARGS, EXPLORER, free_port, local_only, private_jupyter_env,
-                             report_latencies, require_browser, shoot, start_server, stop_server, timed_change)
+from browser_support import (CHROMIUM, CHROMIUM_ARGS, EXPLORER, free_port, local_only, move_sliders_and_flip_sign,
+                             private_jupyter_env, report_latencies, require_browser, shoot, start_server, stop_server)
 
 sync_api = require_browser()
 
@@ -63,14 +63,6 @@ def page(jupyterlab):
         browser.close()
 
 
-def wait_for_new_figure(page, figure, old_src, old_png, what):
-    page.wait_for_function("([el, old]) => el.src !== old", arg=[figure.element_handle(), old_src], timeout=30_000)
-    page.wait_for_timeout(300)
-    new_png = figure.screenshot()
-    assert new_png != old_png, f"the figure did not change after {what}"
-    return figure.get_attribute("src"), new_png
-
-
 def run_all_cells(page):
     """Run -> Run All Cells, once the kernel is idle."""
     sync_api.expect(page.locator(".jp-StatusBar-Item", has_text="Idle").first).to_be_visible(timeout=90_000)
@@ -105,26 +97,9 @@ def test_explorer_in_jupyterlab(page, tmp_path, latency_report):
     assert app.locator(".mrac-ref-frequency input, .mrac-ref-frequency .noUi-target[disabled], "
                        ".mrac-ref-frequency.mod-disabled, .mrac-ref-frequency [disabled]").count() > 0, \
         "the frequency slider should be disabled while the command is a step"
-    png = figure.screenshot()
 
     sliders = [(f"Gamma slider {i}", f".mrac-gamma-{i}") for i in range(3)]
     sliders += [("Gamma scale", ".mrac-gamma-scale"), ("b_p slider", ".mrac-b-p"),
                 ("amplitude slider", ".mrac-ref-amplitude"), ("t_final slider", ".mrac-t-final")]
-    for what, selector in sliders:
-        handle = app.locator(f"{selector} .noUi-handle").first
-        handle.focus()
-        for step in (1, 2):
-            timed_change(page, figure, lambda: handle.press("ArrowLeft"), f"{what}, step {step}", latency_report)
-        page.wait_for_timeout(300)
-        new_png = figure.screenshot()
-        assert new_png != png, f"the figure did not change after moving the {what}"
-        png = new_png
-        assert "Internal error" not in status.inner_text()
-
-    timed_change(page, figure, lambda: app.locator(".mrac-sign-b button", has_text="-1").click(), "s_b flip to -1",
-                 latency_report)
-    sync_api.expect(status).to_contain_text("diverged at t =", timeout=30_000)
-    sync_api.expect(status).to_contain_text("implemented sign opposite to sgn b_p")
-    page.wait_for_timeout(300)
-    assert figure.screenshot() != png, "the figure did not change after the s_b flip"
+    move_sliders_and_flip_sign(page, app, figure, status, sliders, latency_report)
     shoot(app, "explorer_wrong_sign.png")

@@ -38,11 +38,14 @@ def test_checker_rejects_every_typical_wrong_answer(exercise):
         verdict = exercises.check(exercise.name, wrong)
         assert verdict.correct is False, f"{exercise.name}: accepted the wrong answer {wrong!r}"
         assert verdict.message and "Traceback" not in verdict.message
+        assert "could not be checked" not in verdict.message, f"{exercise.name}: {wrong!r} read as unreadable"
 
 
 @pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
 def test_unanswered_and_unreadable_answers_get_words_not_tracebacks(exercise):
-    assert exercises.check(exercise.name, ...).correct is None
+    not_attempted = exercises.check(exercise.name, ...)
+    assert not_attempted.correct is None and not not_attempted.attempted
+    assert "replace the ..." in not_attempted.message
     verdict = exercises.check(exercise.name, "not an answer")
     assert verdict.correct is False and verdict.message
 

@@ -129,14 +129,6 @@ def test_right_answers_are_accepted(name):
         assert verdict.message
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_the_registered_wrong_answers_get_a_specific_message(name):
-    exercise = ml.exercises.EXERCISES[name]
-    assert len(exercise.wrong_answers) >= 2
-    for answer in exercise.wrong_answers:
-        verdict = ml.exercises.check(name, answer)
-        assert verdict.correct is False, f"{name}: the wrong answer {answer!r} was accepted"
-        assert "could not be checked" not in verdict.message, f"{name}: {answer!r} read as unreadable"
 
 
 @pytest.mark.parametrize("name, answer, words", WRONG, ids=[f"{w[0]}-{i}" for i, w in enumerate(WRONG)])
@@ -154,11 +146,6 @@ def test_unreadable_answers_give_a_message_not_a_traceback(name):
         assert verdict.message and "Traceback" not in verdict.message
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_not_attempted_fails_nothing(name):
-    verdict = ml.exercises.check(name, ...)
-    assert verdict.correct is None and not verdict.attempted
-    assert "replace the ..." in verdict.message
 
 
 def test_a_right_hand_side_that_breaks_is_reported_in_words():

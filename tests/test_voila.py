@@ -23,8 +23,8 @@ import sys
 import pytest
 
 from browser_support import (CHROMIUM, CHROMIUM_ARGS, EXPLORER, NOTEBOOK_DIR, free_port, local_only,
-                             private_jupyter_env, report_latencies, require_browser, shoot, start_server,
-                             stop_server, timed_change)
+                             move_sliders_and_flip_sign, private_jupyter_env, report_latencies, require_browser,
+                             shoot, start_server, stop_server)
 
 sync_api = require_browser()
 pytest.importorskip("voila", reason="voila is not installed (the suite extra installs it)")
@@ -104,28 +104,11 @@ def test_explorer_as_an_app_page_offline(app_page, voila_app, tmp_path, latency_
     heading = page.locator("h2", has_text="Your explorer")
     (heading.first if heading.count() else app).evaluate("el => el.scrollIntoView({block: 'start'})")
     page.wait_for_timeout(300)
-    png = figure.screenshot()
     shoot(page, "explorer_app.png")  # the viewport: the app view as a student sees it
 
     controls = [("Gamma x1 slider", ".mrac-gamma-0"), ("Gamma scale", ".mrac-gamma-scale"),
                 ("b_p slider", ".mrac-b-p"), ("amplitude slider", ".mrac-ref-amplitude")]
-    for what, selector in controls:
-        handle = app.locator(f"{selector} .noUi-handle").first
-        handle.focus()
-        for step in (1, 2):
-            timed_change(page, figure, lambda: handle.press("ArrowLeft"), f"{what}, step {step}", latency_report)
-        page.wait_for_timeout(300)
-        new_png = figure.screenshot()
-        assert new_png != png, f"the figure did not change after moving the {what}"
-        png = new_png
-        assert "Internal error" not in status.inner_text()
-
-    timed_change(page, figure, lambda: app.locator(".mrac-sign-b button", has_text="-1").click(), "s_b flip to -1",
-                 latency_report)
-    sync_api.expect(status).to_contain_text("diverged at t =", timeout=30_000)
-    sync_api.expect(status).to_contain_text("implemented sign opposite to sgn b_p")
-    page.wait_for_timeout(300)
-    assert figure.screenshot() != png, "the figure did not change after the s_b flip"
+    move_sliders_and_flip_sign(page, app, figure, status, controls, latency_report)
 
     refused = page.evaluate("() => window.__mracRefused")
     print(f"\nrefused by the page's Content-Security-Policy (never requested): {refused}")
