@@ -31,7 +31,7 @@ from .dynamics import BATCH_PER_RUN, BATCH_STATS, STOP_OK, BatchParams, announce
 from .errors import MRACInputError
 from .references import as_reference, sample_reference
 from .simulation import (H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, disturbance_samples,
-                         finite_bound, status_of, stop_reason)
+                         energy_rose, finite_bound, status_of, stop_reason)
 from .spec import FIELDS, LoopSpec, check_keywords, spec_from
 from .systems import companion_matrix
 from .validation import (as_finite_scalar, as_finite_vector, as_gain, as_positive_scalar, as_sign, as_spd_matrix,
@@ -297,14 +297,14 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
     status = np.where(h_rho > H_RHO_LIMIT, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS)
     frozen = {name: read_only(checked[name]) for name in columns}  # each run's value, as checked
     mismatch = sign_b != np.sign(b_p)
-    # a stop of a wrong-sign run, or one met with a trusted step, is what the kernel says (stop_reason()'s
-    # first rule); only a right-sign stop with a large h rho needs the run's V, hence its loop
-    status[stopped & (mismatch | ~(h_rho > H_RHO_LIMIT))] = STATUS_DIVERGED
-    for j in np.flatnonzero(stopped & ~mismatch & (h_rho > H_RHO_LIMIT)):
+
+    def rose(j):  # the run's V at its rejected sample against V(0); builds the run's loop, so only on demand
         run = ClosedLoop(spec.replace(**{name: _plain(values[j]) for name, values in frozen.items()}))
-        reason = stop_reason(run, code[j], z0[j], z_rejected[j], r_unit[0] * amplitude[j],
-                             r_unit[min(2 * n_kept[j], 2 * steps)] * amplitude[j], h_rho[j])
-        status[j] = status_of(reason)
+        return energy_rose(run, z0[j], z_rejected[j], r_unit[0] * amplitude[j],
+                           r_unit[min(2 * n_kept[j], 2 * steps)] * amplitude[j])
+
+    for j in np.flatnonzero(stopped):
+        status[j] = status_of(stop_reason(code[j], mismatch[j], h_rho[j], z_rejected[j], lambda: rose(j)))
     t_stop = np.where(stopped, t[np.minimum(n_kept, steps)], np.nan)
     e_final = z_final[:, :n] - z_final[:, n:2 * n]
     last_over = outputs["last_over"].astype(np.int64)

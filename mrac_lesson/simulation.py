@@ -41,7 +41,7 @@ from .values import ArrayValue, read_only
 
 __all__ = ["SimulationResult", "simulate_loop", "simulate", "SOLVERS", "DEFAULT_BOUND", "STATUS_SUCCESS",
            "STATUS_DIVERGED", "STATUS_STEP_TOO_LARGE", "STATUS_FAILED", "H_RHO_LIMIT", "RK45_MAX_STEPS",
-           "stop_reason", "status_of", "disturbance_samples"]
+           "stop_reason", "energy_rose", "status_of", "disturbance_samples"]
 
 RK45_RTOL = 1e-8
 RK45_ATOL = 1e-10
@@ -265,8 +265,9 @@ def _run_rk4(loop, spec, command, t):
     kept, code, _, _, _, h_rho, _ = rk4_run(spec.initial_state(), r_grid, 1.0, d_grid, spec.h, steps, loop.params,
                                             finite_bound(spec.bound), np.inf, out)
     done()
-    reason = None if kept == t.size else stop_reason(loop, code, out[0], out[kept], r_grid[0], r_grid[2 * kept],
-                                                     h_rho)
+    reason = None if kept == t.size else stop_reason(
+        code, loop.sign_mismatch, h_rho, out[kept],
+        lambda: energy_rose(loop, out[0], out[kept], r_grid[0], r_grid[2 * kept]))
     t_stop = float(t[kept]) if reason else None
     return _trimmed(t, kept), _trimmed(out, kept), reason, t_stop, "", float(h_rho)
 
@@ -281,24 +282,30 @@ def finite_bound(bound: float) -> float:
     return min(bound, float(np.finfo(float).max))
 
 
-def stop_reason(loop, code, z0, z_rejected, r0, r_rejected, h_rho):
+def stop_reason(code, sign_mismatch, h_rho, z_rejected, energy_rose):
     """Why an RK4 run stopped: ``'nonfinite'`` or ``'bound'`` (the loop diverged), or ``'step'`` (the step's fault).
 
     With the right sign the exact solution keeps ``V(t) <= V(0)`` (``03_adaptive_law_and_proof``), so a
     rejected sample whose ``V`` is above ``V(0)``, or not finite, reached with ``h rho`` beyond
     :data:`H_RHO_LIMIT`, was produced by a step too large for the loop, not by the loop. With the wrong
     sign no such bound holds and a stop is a divergence; with a fine step it is what it says (a state
-    left the bound, or overflowed).
+    left the bound, or overflowed). ``energy_rose()`` (see :func:`energy_rose`) is called only in the
+    case that needs ``V``, so a sweep builds a run's loop only then.
     """
     reason = {STOP_NONFINITE: "nonfinite", STOP_BOUND: "bound"}.get(int(code))
-    if reason is None or loop.sign_mismatch or not h_rho > H_RHO_LIMIT:
+    if reason is None or sign_mismatch or not h_rho > H_RHO_LIMIT:
         return reason
     if not np.all(np.isfinite(z_rejected)):
         return "step"
+    return "step" if energy_rose() else reason
+
+
+def energy_rose(loop, z0, z_rejected, r0, r_rejected) -> bool:
+    """Whether ``V`` at the rejected sample is above ``V(0)`` (beyond rounding)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MRACWarning)  # only V of two samples is wanted here
         V = compute_diagnostics(np.vstack([z0, z_rejected]), np.array([r0, r_rejected]), loop).V  # V needs no d
-    return reason if V[1] <= V[0] * (1.0 + 1e-6) + 1e-300 else "step"
+    return not V[1] <= V[0] * (1.0 + 1e-6) + 1e-300
 
 
 def _run_rk45(loop, spec, command, t):
