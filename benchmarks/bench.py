@@ -8,7 +8,8 @@ The baseline is :func:`mrac_lesson.plain_loop.plain_mrac_rk4` on the lesson's ex
 in plain numpy, one right-hand-side call per RK4 stage, a Python loop over the 10,000 steps (the tests
 check that it computes the core's trajectory to 1e-12). Against it, in the same process: the compiled RK4
 loop alone (``dynamics.rk4_run``), a whole ``mrac_lesson.simulate()`` call (settings, design, loop,
-diagnostics), sweeps of 1,000 and 10,000 runs, and the explorer's update during a slider drag. Then the
+diagnostics), sweeps of 1,000 and 10,000 runs, the explorer's update during a slider drag, and its sign toggle
+in a running event loop (after a rest, with the frames drawn ahead; and with none drawn). Then the
 cost of the first use in a new process, for ``simulate()`` and for ``simulate_batch`` separately, with an
 empty numba cache (``NUMBA_CACHE_DIR`` set to a new temporary folder: compile) and with that cache filled.
 
@@ -18,6 +19,7 @@ inflated while other work runs, the ratios (measured side by side) much less.
 
 from __future__ import annotations
 
+import asyncio
 import os
 import statistics
 import subprocess
@@ -59,6 +61,33 @@ def first_use_seconds(call, cache_dir):
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
+
+
+async def sign_toggles():
+    """Seconds of sign toggles in a running event loop: after the controls rested, and with the frames wiped."""
+    from mrac_lesson.explorer import PREPARE_AFTER, Explorer
+
+    explorer = Explorer()
+
+    async def rest():
+        await asyncio.sleep(PREPARE_AFTER + 0.05)
+        while explorer._pending is not None:
+            await asyncio.sleep(0.01)
+
+    ahead, cold = [], []
+    for b_p in (2.0, 1.9, 1.8, 1.7, 1.6, 1.5):
+        for sign_b in (-1.0, 1.0):
+            explorer.controls["b_p"].value = b_p
+            await rest()
+            t0 = time.perf_counter()
+            explorer.controls["sign_b"].value = sign_b
+            ahead.append(time.perf_counter() - t0)
+            explorer._tiles.clear()  # and no rest: every frame of the next view is drawn on demand
+            t0 = time.perf_counter()
+            explorer.controls["sign_b"].value = -sign_b
+            cold.append(time.perf_counter() - t0)
+            explorer.controls["sign_b"].value = sign_b
+    return ahead, cold
 
 
 def time_text(seconds):
@@ -125,6 +154,11 @@ def main():
                  time_text(statistics.median(updates)), ""))
     rows.append(("explorer update, slowest (when axis limits change and ticks are redrawn)",
                  time_text(max(updates)), ""))
+    toggle_ahead, toggle_cold = asyncio.run(sign_toggles())
+    rows.append(("explorer, sign toggle after a rest (frames drawn ahead, as in JupyterLab and Voila), median",
+                 time_text(statistics.median(toggle_ahead)), ""))
+    rows.append(("explorer, sign toggle to a view never drawn (every panel's frame drawn), median",
+                 time_text(statistics.median(toggle_cold)), ""))
 
     for what, call in FIRST_USE.items():
         with tempfile.TemporaryDirectory() as cache:

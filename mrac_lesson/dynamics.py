@@ -24,9 +24,9 @@ hypotheses, each off by default, change only what the plant receives,
   the end of ``z = [x, x_m, theta_hat, u_a]`` (``tau_a = None``: off, no state);
 * input disturbance:    ``u_p = (u_a or sat(u)) + d(t)``.
 
-The controller's ``u = theta_hat^T omega`` and the adaptive law are unchanged. Every integrator, the diagnostics, the batch runner and the
-widgets call this function; it is compiled with numba and also callable from
-plain Python.
+The controller's ``u = theta_hat^T omega`` and the adaptive law are unchanged.
+Every integrator, the diagnostics, the batch runner and the widgets call this
+function; it is compiled with numba and also callable from plain Python.
 
 The kernels use numpy's error model (a division by zero gives inf, it does not
 raise): every division here is by a positive step or is guarded, and it makes
@@ -278,7 +278,8 @@ def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, ou
     z_next = np.empty(m)
     half = 0.5 * h
     sixth = h / 6.0
-    out[0, :] = z0
+    for i in range(m):  # element loops, not slice assignments: numba compiles a slice's shape check for seconds
+        out[0, i] = z0[i]
     peak_e = 0.0
     for i in range(n):
         peak_e = max(peak_e, abs(z0[i] - z0[n + i]))
@@ -319,7 +320,8 @@ def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, ou
         if d32 > h_rho2 * d21 and d21 > 1e-300 and h * h * s11 > 1e-16 * szz:
             h_rho2 = d32 / d21
         row = k + 1 if keep_all else (k + 1) % 2
-        out[row, :] = z_next
+        for i in range(m):
+            out[row, i] = z_next[i]
         if not ok:
             code = STOP_BOUND
             for i in range(m):
@@ -361,10 +363,15 @@ def rk4_batch(z0, r_grid, d_grid, h, steps, batch, bound, settle_tol, z_final, z
         ring = np.empty((2, m))
         kept, code, last, pe, pu, hr, lo = rk4_run(z0[j], r_grid, r_scale[j], d_grid, h, steps, params, bound,
                                                    settle_tol, ring)
-        z_final[j, :] = ring[last]
-        z_rejected[j, :] = ring[1 - last]
-        row = np.array([float(kept), float(code), pe, pu, hr, float(lo)])
-        stats[j, :] = row
+        for i in range(m):
+            z_final[j, i] = ring[last, i]
+            z_rejected[j, i] = ring[1 - last, i]
+        stats[j, 0] = kept
+        stats[j, 1] = code
+        stats[j, 2] = pe
+        stats[j, 3] = pu
+        stats[j, 4] = hr
+        stats[j, 5] = lo
 
 
 @njit(cache=CACHE, error_model="numpy")
@@ -440,7 +447,7 @@ def announce_compile(kernel, what: str):
     """Call before a kernel's first use in a process: says in one line when compiling starts and how long it took.
 
     Returns a function to call once the kernel has run. Numba compiles on the
-    first call in a new environment (about 3-10 s) and loads from its cache
+    first call in a new environment (about 2-6 s) and loads from its cache
     afterwards, silently.
     """
     if kernel.signatures:
