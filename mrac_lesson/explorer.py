@@ -9,25 +9,34 @@ lines to the new data, renders the figure to PNG and hands the bytes to an
 same code runs in JupyterLab, under nbval and headless in the tests. The lines
 are drawn once by the functions of :mod:`mrac_lesson.plotting`.
 
+Speed: text is what makes a matplotlib draw slow, so each panel's frame (axes,
+ticks, labels) is kept as a bitmap per set of axis limits (:meth:`Explorer._compose`),
+a change that moves lines only draws lines, and while the controls rest the
+frames of the views one control step away (the other sign first) are drawn
+ahead from the kernel's event loop (:meth:`Explorer._prepare_while_idle`).
+
 Figures: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` dashed;
 ``V(t)`` with ``V(0)`` and the wrong-sign mixed term of ``04_wrong_sign``; ``u(t)``.
 """
 
 from __future__ import annotations
 
+import asyncio
 import base64
+import collections
 import contextlib
 import html
-import io
+import struct
+import threading
 import warnings
+import zlib
 
 import ipywidgets as widgets
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
-from matplotlib.ticker import FuncFormatter, MaxNLocator, SymmetricalLogLocator
-from PIL import Image
+from matplotlib.transforms import Bbox
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator, SymmetricalLogLocator
 
 from . import plotting
 from .errors import MRACInputError, MRACWarning
@@ -45,17 +54,29 @@ B_MINUS, B_PLUS = SignDefiniteSet(-5.0, -0.1), SignDefiniteSet(0.1, 5.0)
 BP_VALUES = tuple(float(v) for v in np.round(np.concatenate([np.arange(-50, 0), np.arange(1, 51)]) * 0.1, 1))
 #: Settings of the spec that the explorer's controls set (the others stay as in the spec).
 CONTROLLED = ("Gamma", "b_p", "sign_b", "reference", "ref_amplitude", "ref_frequency", "t_final")
+#: Controls whose neighbouring values are prepared while idle, in this order (after the sign toggle): those
+#: whose next value changes the frame of several panels at once (the time axis, the size of every signal, the
+#: kind of command). A step of the other sliders changes one panel's frame at most, which costs no more to
+#: draw when asked for than the drawing ahead it would wait for.
+NEIGHBOUR_ORDER = ("t_final", "ref_amplitude", "reference")
+#: Frames kept, one bitmap per panel and set of axis limits (about 0.4 MB each at the default size).
+FRAME_TILES = 32
+#: Seconds the controls must rest before the frames of the neighbouring views are drawn ahead.
+PREPARE_AFTER = 0.25
+#: Seconds between two pieces of that work (each draws one panel's frame, a few tens of milliseconds).
+PREPARE_PAUSE = 0.04
 
 
 def _envelope(t, y, max_points: int = 1600):
-    """Min/max envelope of ``y`` for display: at most ``max_points`` points, peaks kept."""
+    """Min/max envelope of ``y`` for display: about ``max_points`` points, peaks, first and last sample kept."""
     size = t.size
     if size <= max_points:
         return t, y
     per = int(np.ceil(2 * size / max_points))
-    full = (size // per) * per
-    tb = t[:full].reshape(-1, per)
-    yb = y[:full].reshape(-1, per)
+    # whole blocks of `per` samples between the first sample and a tail of 1 .. per samples, both kept as they are
+    body = ((size - 2) // per) * per
+    tb = t[1:1 + body].reshape(-1, per)
+    yb = y[1:1 + body].reshape(-1, per)
     i_min = np.argmin(yb, axis=1)
     i_max = np.argmax(yb, axis=1)
     first = np.minimum(i_min, i_max)
@@ -63,27 +84,36 @@ def _envelope(t, y, max_points: int = 1600):
     rows = np.arange(tb.shape[0])
     t_out = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
     y_out = np.column_stack([yb[rows, first], yb[rows, second]]).ravel()
-    return np.append(t_out, t[full:]), np.append(y_out, y[full:])
+    return np.concatenate([t[:1], t_out, t[1 + body:]]), np.concatenate([y[:1], y_out, y[1 + body:]])
 
 
-def _sticky_ylim(ax, lo: float, hi: float) -> bool:
-    """Set y-limits around ``[lo, hi]`` unless the current ones still fit well; True when they changed.
+def _decade_above(value: float) -> float:
+    """The power of ten at or above ``1.2 * value`` (the end of a symmetric-log axis), for ``value > 0``."""
+    return float(10.0 ** np.ceil(np.log10(1.2 * value)))
+
+
+def _sticky_ylim(ax, lo: float, hi: float, fresh: bool = False):
+    """Set y-limits around ``[lo, hi]`` unless the current ones still fit well.
 
     Limits stay while the data fill at least 40 % of them, so that dragging a
-    slider mostly moves lines and seldom redraws ticks.
+    slider mostly moves lines and seldom redraws ticks; when the data leave
+    them, the side they left by gets a quarter of the span as headroom
+    (``fresh``: no headroom, the limits of a new scale). On a
+    symmetric-log axis the ends are whole decades, so the frames of diverged
+    runs recur (and are reused, see :meth:`Explorer._compose`).
     """
     if not (np.isfinite(lo) and np.isfinite(hi)):
-        return False
+        return
     cur_lo, cur_hi = ax.get_ylim()
     span = hi - lo
     if cur_lo <= lo and hi <= cur_hi and span >= 0.4 * (cur_hi - cur_lo):
-        return False
+        return
     if ax.get_yscale() == "symlog":
-        ax.set_ylim(lo * 1.5 if lo < 0 else -0.1, hi * 1.5 if hi > 0 else 0.1)
-        return True
+        ax.set_ylim(-_decade_above(-lo) if lo < 0 else -0.1, _decade_above(hi) if hi > 0 else 0.1)
+        return
     pad = 0.08 * span if span > 0 else max(abs(hi), 1.0) * 0.1
-    ax.set_ylim(lo - pad, hi + pad)
-    return True
+    grow = 0.0 if fresh else 0.25 * span
+    ax.set_ylim(lo - pad - (grow if lo < cur_lo else 0.0), hi + pad + (grow if hi > cur_hi else 0.0))
 
 
 def _nice_ceiling(value: float) -> float:
@@ -98,6 +128,25 @@ def _nice_ceiling(value: float) -> float:
         if mantissa * power >= value * (1 - 1e-12):
             return float(mantissa * power)
     return float(10.0 * power)  # pragma: no cover
+
+
+def _set_scale(ax, scale: str):
+    """Put the y axis of ``ax`` on ``scale`` ("linear" or "symlog", with the explorer's ticks)."""
+    if scale == "symlog":
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=1.0, subs=[1.0]))
+        ax.yaxis.get_major_locator().set_params(numticks=5)
+        ax.yaxis.set_minor_locator(NullLocator())  # minor ticks: many lines, little information
+        ax.yaxis.set_major_formatter(FuncFormatter(_plain_symlog_label))
+    else:
+        ax.set_yscale("linear")
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+
+
+def _one_step_away(control):
+    """The values of a ``FloatSlider`` one step below and above its value, within its range."""
+    return [float(v) for v in (control.value - control.step, control.value + control.step)
+            if control.min - 1e-9 <= v <= control.max + 1e-9]
 
 
 def _plain_symlog_label(value, _position=None) -> str:
@@ -122,7 +171,12 @@ def _log_slider(value: float, lo: float, hi: float, step: float = 0.05, **kwargs
 
 
 def _grid_cells(fig, axes):
-    """For each axes of a grid, the figure-coordinate rectangle it owns: its box grown to the middle of each gap."""
+    """For each axes of a grid, the rectangle of the canvas it owns, in whole pixels ``(x0, y0, x1, y1)``.
+
+    A cell is the axes' box grown to the middle of each gap (to the figure's edge at the border); the
+    cells tile the canvas exactly, so a cell's bitmap can be copied and put back without seams.
+    """
+    width, height = fig.canvas.get_width_height()
     boxes = {ax: ax.get_position() for ax in axes}
     xs = sorted({round(b.x0, 6) for b in boxes.values()})
     ys = sorted({round(b.y0, 6) for b in boxes.values()})
@@ -132,8 +186,26 @@ def _grid_cells(fig, axes):
         right = 1.0 if round(b.x0, 6) == xs[-1] else 0.5 * (b.x1 + min(o.x0 for o in boxes.values() if o.x0 >= b.x1))
         bottom = 0.0 if round(b.y0, 6) == ys[0] else 0.5 * (b.y0 + max(o.y1 for o in boxes.values() if o.y1 <= b.y0))
         top = 1.0 if round(b.y0, 6) == ys[-1] else 0.5 * (b.y1 + min(o.y0 for o in boxes.values() if o.y0 >= b.y1))
-        cells[ax] = (left, bottom, right - left, top - bottom)
+        cells[ax] = (round(left * width), round(bottom * height), round(right * width), round(top * height))
     return cells
+
+
+def _png_chunk(tag: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def png_bytes(rgba) -> bytes:
+    """A PNG of the opaque image ``rgba`` (height x width x 4 uint8), as RGB, filter none, deflate level 1.
+
+    The figure is mostly flat colour, so the row filters a general encoder tries buy nothing here; this
+    writes the same pixels as Pillow's fastest setting in about half the time (a redraw's largest part).
+    """
+    height, width = rgba.shape[:2]
+    rows = np.zeros((height, 1 + 3 * width), np.uint8)  # each row: filter type 0, then R G B ...
+    rows[:, 1:] = rgba[:, :, :3].reshape(height, 3 * width)
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, truecolour, no interlace
+    return (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
+            + _png_chunk(b"IDAT", zlib.compress(rows.tobytes(), 1)) + _png_chunk(b"IEND", b""))
 
 
 def _v_dot_held(result) -> bool:
@@ -170,6 +242,10 @@ class Explorer:
         The run on display (``None`` after an invalid input).
     last_error : Exception or None
         An unexpected error of the last update (shown in the status, never raised).
+    frames_drawn, frames_prepared : int
+        Panel frames drawn because a view needed them, and drawn ahead while the controls rested.
+    preparation_error : Exception or None
+        An error met while drawing ahead (which then stops; the views are drawn when asked for).
     widget : ipywidgets.Widget
         The whole app; displaying the explorer displays it (with a PNG of the figure for viewers without a kernel).
     """
@@ -192,6 +268,13 @@ class Explorer:
         self.updates = 0
         self.status_line = ""
         self._holding = False
+        self._lock = threading.RLock()  # held while the figure is drawn
+        self._pending = None  # the next step of drawing ahead: (event loop, handle)
+        self._generation = 0  # counts the redraws: drawing ahead for an older view stops
+        self._update_waiting = False
+        self.frames_prepared = 0
+        self.frames_drawn = 0
+        self.preparation_error = None
         self._build_controls()
         self._build_figure(width, height, dpi)
         self.status = widgets.HTML(layout=widgets.Layout(min_height="2.5em"))
@@ -237,7 +320,7 @@ class Explorer:
     def _build_figure(self, width, height, dpi):
         # Fixed margins instead of a layout engine: a layout pass costs more than the whole simulation.
         fig = Figure(figsize=(width, height), dpi=dpi)
-        fig.subplots_adjust(left=0.08, right=0.985, bottom=0.08, top=0.95, wspace=0.46, hspace=0.36)
+        fig.subplots_adjust(left=0.08, right=0.975, bottom=0.08, top=0.95, wspace=0.46, hspace=0.36)
         FigureCanvasAgg(fig)
         ax_track, ax_theta, ax_V, ax_u = fig.subplots(2, 2).ravel()
         ax_mixed = ax_V.twinx()
@@ -264,17 +347,27 @@ class Explorer:
             ax.set_title("")
         ax_V.set_zorder(ax_mixed.get_zorder() + 1)  # V and its legend above the mixed term
         ax_V.patch.set_visible(False)
-        self._groups = {ax_track: (ax_track,), ax_theta: (ax_theta,), ax_V: (ax_mixed, ax_V),
-                        ax_mixed: (ax_mixed, ax_V), ax_u: (ax_u,)}
-        self._cells = _grid_cells(fig, (ax_track, ax_theta, ax_V, ax_u))
-        self._cells[ax_mixed] = self._cells[ax_V]
+        # the panels share one time axis: its tick labels and its name on the bottom row only
+        for ax in (ax_track, ax_theta):
+            ax.tick_params(labelbottom=False)
+            ax.set_xlabel("")
         for ax in self._axes:
             ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
         self.figure = fig
         self._lines = lines
-        self._background = None
-        self._stale_background = True
-        self._stale_axes = set()
+        # The frame (axes, ticks, labels) is kept as one bitmap per panel (a cell of the grid) for each set
+        # of axis limits met, most recent last; a panel's legend never changes and is drawn once.
+        self._panels = ((ax_track,), (ax_theta,), (ax_mixed, ax_V), (ax_u,))
+        cells = _grid_cells(fig, [group[-1] for group in self._panels])
+        self._cells = [Bbox.from_extents(*cells[group[-1]]) for group in self._panels]
+        self._legends = [group[-1].get_legend() for group in self._panels]
+        self._tiles = collections.OrderedDict()
+        renderer = fig.canvas.get_renderer()
+        fig.patch.draw(renderer)
+        for legend in self._legends:
+            if legend is not None:
+                legend.draw(renderer)
+        self._cell_backgrounds = [fig.canvas.copy_from_bbox(cell) for cell in self._cells]
 
     def _layout(self):
         c = self.controls
@@ -288,11 +381,35 @@ class Explorer:
     # state -------------------------------------------------------------------
     def parameters(self) -> dict:
         """The settings the controls give (keywords of :meth:`LoopSpec.replace`)."""
-        c = self.controls
-        gamma = [c[f"gamma_{i}"].value * c["gamma_scale"].value for i in range(self.n + 1)]
-        return dict(Gamma=gamma, b_p=float(c["b_p"].value), sign_b=float(c["sign_b"].value),
-                    reference=c["reference"].value, ref_amplitude=c["ref_amplitude"].value,
-                    ref_frequency=c["ref_frequency"].value, t_final=c["t_final"].value)
+        return self._parameters_of({name: control.value for name, control in self.controls.items()
+                                    if name != "reset"})
+
+    def _parameters_of(self, values: dict) -> dict:
+        """The settings given by ``values``, a value for each control by name."""
+        gamma = [values[f"gamma_{i}"] * values["gamma_scale"] for i in range(self.n + 1)]
+        return dict(Gamma=gamma, b_p=float(values["b_p"]), sign_b=float(values["sign_b"]),
+                    reference=values["reference"], ref_amplitude=values["ref_amplitude"],
+                    ref_frequency=values["ref_frequency"], t_final=values["t_final"])
+
+    def _neighbours(self):
+        """Settings one control step away from the current ones, the likeliest next first.
+
+        The other sign, then the controls of :data:`NEIGHBOUR_ORDER` one step down and up (the other
+        kinds of command for the reference): views a reader often asks for next whose frames differ in
+        several panels, drawn while the kernel waits (:meth:`_prepare_while_idle`).
+        """
+        values = {name: control.value for name, control in self.controls.items() if name != "reset"}
+        yield self._parameters_of(dict(values, sign_b=-values["sign_b"]))
+        for name in NEIGHBOUR_ORDER:
+            control = self.controls[name]
+            if control.disabled:
+                continue
+            if isinstance(control, widgets.Dropdown):
+                steps = [value for value in control.options if value != control.value]
+            else:
+                steps = _one_step_away(control)
+            for value in steps:
+                yield self._parameters_of(dict(values, **{name: value}))
 
     def reset(self):
         """Put every control back to the explorer's starting spec and redraw once."""
@@ -322,7 +439,18 @@ class Explorer:
 
     # drawing -----------------------------------------------------------------
     def update(self):
-        """Simulate with the current controls and redraw; never raises."""
+        """Simulate with the current controls and redraw; never raises.
+
+        Thread-safe: a kernel may deliver the widgets' messages on another thread than the cells'
+        (JupyterLab's subshells), and one figure must never be drawn by two threads at once.
+        """
+        self._update_waiting = True  # drawing ahead gives way (a lock is not fair between threads)
+        with self._lock:
+            self._update_waiting = False
+            self._update()
+            self._prepare_while_idle()
+
+    def _update(self):
         self.updates += 1
         self.last_error = None
         params = self.parameters()
@@ -390,22 +518,27 @@ class Explorer:
         L["V0"][0].set_ydata([res.V[0]] * 2)
         L["mixed"][0].set_data(*_envelope(t, res.mixed_term))
         L["u"][0].set_data(*_envelope(t, res.u))
+        for mark in self._stop_marks:
+            mark.set_visible(res.t_stop is not None)
+            if res.t_stop is not None:
+                mark.set_xdata([res.t_stop] * 2)
+        self._set_view(res)
+
+    def _set_view(self, res):
+        """The scale and the limits of every panel for the run ``res`` (the frame; the lines are not touched).
+
+        A diverged run is shown up to just past its stop, on a symmetric-log scale that shows the growth.
+        """
         ax_track, ax_theta, ax_V, ax_mixed, ax_u = self._axes
-        # A diverged run is shown up to just past its stop, on a symmetric-log scale that shows the growth.
         diverged = res.t_stop is not None
         x_end = _nice_ceiling(min(res.t_final, 1.15 * res.t_stop) if diverged else res.t_final)
         scale = "symlog" if diverged else "linear"
+        fresh = set()
         for ax in self._axes:
             if ax.get_yscale() != scale:
-                ax.set_yscale(scale, **({"linthresh": 1.0} if diverged else {}))
-                if diverged:
-                    ax.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=1.0, subs=[1.0]))
-                    ax.yaxis.get_major_locator().set_params(numticks=7)
-                    ax.yaxis.set_major_formatter(FuncFormatter(_plain_symlog_label))
-                else:
-                    ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+                _set_scale(ax, scale)
                 ax.set_ylim(0.0, 1.0)  # forces _sticky_ylim to choose fresh limits
-                self._stale_background = True
+                fresh.add(ax)
         spans = [
             (ax_track, np.concatenate([res.x.ravel(), res.xm.ravel()])),
             (ax_theta, np.concatenate([res.theta.ravel(), res.theta_star])),
@@ -414,68 +547,167 @@ class Explorer:
             (ax_u, res.u),
         ]
         for ax, values in spans:
-            if _sticky_ylim(ax, float(np.nanmin(values)), float(np.nanmax(values))):
-                self._stale_axes.add(ax)
+            _sticky_ylim(ax, float(np.nanmin(values)), float(np.nanmax(values)), fresh=ax in fresh)
             if ax.get_xlim() != (0.0, x_end):
                 ax.set_xlim(0.0, x_end)
-                self._stale_axes.add(ax)
-        for mark in self._stop_marks:
-            mark.set_visible(res.t_stop is not None)
-            if res.t_stop is not None:
-                mark.set_xdata([res.t_stop] * 2)
+
+    def _view(self):
+        """The current frame of every panel: scale and limits (restored by :meth:`_restore_view`)."""
+        return [(ax.get_yscale(), ax.get_xlim(), ax.get_ylim()) for ax in self._axes]
+
+    def _restore_view(self, view):
+        for ax, (scale, xlim, ylim) in zip(self._axes, view):
+            if ax.get_yscale() != scale:
+                _set_scale(ax, scale)
+            ax.set_xlim(xlim)
+            ax.set_ylim(ylim)
 
     def _moving_artists(self):
         L = self._lines
-        on_axes = [(self._axes[0], L["x"] + L["xm"]), (self._axes[1], L["theta"] + L["theta_star"]),
-                   (self._axes[2], L["V"] + L["V0"]), (self._axes[3], L["mixed"]), (self._axes[4], L["u"])]
+        ax_track, ax_theta, ax_V, ax_mixed, ax_u = self._axes
+        on_axes = [(ax_track, L["x"] + L["xm"]), (ax_theta, L["theta"] + L["theta_star"]), (ax_mixed, L["mixed"]),
+                   (ax_V, L["V"] + L["V0"]), (ax_u, L["u"])]  # in the order of a full draw (V above the mixed term)
         on_axes += [(mark.axes, [mark]) for mark in self._stop_marks]
         return on_axes
 
-    def _render(self):
-        """Redraw into the PNG of the image widget.
+    def _frame_key(self, index):
+        """What the frame of panel ``index`` depends on: its scale and its axis limits."""
+        group = self._panels[index]
+        return (index, group[0].get_yscale(), group[0].get_xlim()) + tuple(ax.get_ylim() for ax in group)
 
-        The frame (axes, ticks, labels, legends) is restored from a cached
-        bitmap, so an update draws just the moving lines: text is what makes a
-        full draw slow. When a panel's limits change, only that panel's cell
-        of the grid is wiped and drawn again; the whole figure only when the
-        scale changes (a run that stops is shown on a symmetric-log scale).
+    def _compose(self):
+        """Put the frame and the moving lines of the current state on the canvas.
+
+        Each panel's frame comes from :attr:`_tiles` when its scale and limits
+        were met before; otherwise its cell is reset to the background (with
+        the legend) and only its axes are drawn, with the lines hidden, and the
+        bitmap is kept (the :data:`FRAME_TILES` most recent). Text is what
+        makes a draw slow, so a slider that moves lines only draws lines, and
+        going back to a view seen before (the sign toggle, the reset) costs no
+        more.
         """
         canvas = self.figure.canvas
         moving = self._moving_artists()
-        visible = [(a, a.get_visible()) for _, artists in moving for a in artists]
-        full = self._stale_background or self._background is None
-        if full or self._stale_axes:
-            for artist, _ in visible:
-                artist.set_visible(False)
-            if full:
-                canvas.draw()
+        missing = []
+        for index in range(len(self._panels)):
+            key = self._frame_key(index)
+            tile = self._tiles.get(key)
+            if tile is None:
+                missing.append((index, key))
             else:
-                # only the panels whose limits changed: wipe each one's cell and draw its axes again
-                canvas.restore_region(self._background)
-                renderer = canvas.get_renderer()
-                groups = {self._groups[ax] for ax in self._stale_axes}
-                for group in groups:
-                    cell = Rectangle(self._cells[group[-1]][:2], *self._cells[group[-1]][2:], transform=self.figure.transFigure,
-                                     facecolor=self.figure.get_facecolor(), edgecolor="none")
-                    cell.set_figure(self.figure)
-                    cell.draw(renderer)
-                    for ax in group:
-                        ax.draw(renderer)
-            self._background = canvas.copy_from_bbox(self.figure.bbox)
-            for artist, was in visible:
-                artist.set_visible(was)
-            self._stale_background = False
-            self._stale_axes.clear()
-        else:
-            canvas.restore_region(self._background)
+                self._tiles.move_to_end(key)
+                canvas.restore_region(tile)
+        if missing:
+            self._draw_tiles(missing)
+            self.frames_drawn += len(missing)
         for ax, artists in moving:
             for artist in artists:
                 if artist.get_visible():
                     ax.draw_artist(artist)
-        buffer = io.BytesIO()
-        Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1).save(
-            buffer, format="PNG", compress_level=1)
-        self.image.value = buffer.getvalue()
+
+    def _draw_tiles(self, missing):
+        """Draw the frames of the panels ``missing`` ((index, key) pairs) into their cells and keep them."""
+        canvas = self.figure.canvas
+        renderer = canvas.get_renderer()
+        hidden = [a for _, artists in self._moving_artists() for a in artists if a.get_visible()]
+        hidden += [legend for legend in self._legends if legend is not None and legend.get_visible()]
+        for artist in hidden:
+            artist.set_visible(False)
+        try:
+            for index, key in missing:
+                canvas.restore_region(self._cell_backgrounds[index])
+                for ax in self._panels[index]:
+                    ax.draw(renderer)
+                self._tiles[key] = canvas.copy_from_bbox(self._cells[index])
+                while len(self._tiles) > FRAME_TILES:
+                    self._tiles.popitem(last=False)
+        finally:
+            for artist in hidden:
+                artist.set_visible(True)
+
+    def _render(self):
+        """Compose the figure (:meth:`_compose`) and put it, as a PNG, in the image widget."""
+        self._compose()
+        self.image.value = png_bytes(np.asarray(self.figure.canvas.buffer_rgba()))
+
+    # drawing ahead -----------------------------------------------------------
+    def _prepare_while_idle(self):
+        """Once the controls rest, draw the frames of the views one control step away, a panel at a time.
+
+        Runs from the kernel's event loop (JupyterLab, Voila) between messages, :data:`PREPARE_AFTER`
+        seconds after the last change, one panel's frame at a time with a pause of :data:`PREPARE_PAUSE`
+        between two: a control moved meanwhile waits for one panel's drawing at most, and cancels the
+        rest. The frames go to the cache of :meth:`_compose`, so the sign toggle, a
+        slider's next step or another reference finds its frame drawn. Without a running event loop (a
+        script, the tests) nothing is drawn ahead.
+        """
+        self._generation += 1
+        generation = self._generation
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:
+            return
+        if self._pending is not None and self._pending[0] is loop:
+            self._pending[1].cancel()
+        self._pending = None
+        work = self._preparations()
+
+        def step():
+            # a redraw since, or one waiting (on this thread or another), makes this work obsolete
+            if self._update_waiting or generation != self._generation or not self._lock.acquire(blocking=False):
+                return
+            try:
+                self._pending = None
+                next(work)
+                # a pause between pieces: a control's message needs a few turns of the event loop to arrive
+                self._pending = (loop, loop.call_later(PREPARE_PAUSE, step))
+            except StopIteration:
+                return
+            except Exception as exc:  # only a cache: a failure costs speed, and is kept for whoever looks
+                self.preparation_error = exc
+            finally:
+                self._lock.release()
+
+        self._pending = (loop, loop.call_later(PREPARE_AFTER, step))
+
+    def _preparations(self):
+        """Draw the missing frame tiles of each view of :meth:`_neighbours`, yielding after each piece of work.
+
+        The tiles of the views on display and of the views prepared are kept as the most recently used
+        ones, at most :data:`FRAME_TILES` in all (the likeliest views first), so a rest never evicts what
+        it prepared or what is shown.
+        """
+        panels = range(len(self._panels))
+        shown_keys = [self._frame_key(i) for i in panels]
+        kept = set(shown_keys)
+        for params in self._neighbours():
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", MRACWarning)
+                    run = simulate(self.spec.replace(**params))
+                    run.V  # noqa: B018 - the diagnostics, here rather than inside a frame's drawing
+            except MRACInputError:
+                continue
+            while True:
+                shown = self._view()
+                try:
+                    self._set_view(run)
+                    keys = [self._frame_key(i) for i in panels]
+                    if len(kept | set(keys)) > FRAME_TILES:
+                        return
+                    missing = [(i, key) for i, key in zip(panels, keys) if key not in self._tiles]
+                    if missing:
+                        self._draw_tiles(missing[:1])
+                        self.frames_prepared += 1
+                finally:
+                    self._restore_view(shown)
+                kept.update(keys)
+                for key in keys + shown_keys:  # the shown view stays the most recent
+                    if key in self._tiles:
+                        self._tiles.move_to_end(key)
+                yield
+                if len(missing) <= 1:
+                    break
 
     def _repr_mimebundle_(self, **kwargs):
         """The live widget, plus a PNG of the figure and the status line for viewers without a kernel."""

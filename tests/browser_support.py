@@ -16,6 +16,7 @@ import os
 import shutil
 import socket
 import subprocess
+import tempfile
 import time
 import urllib.request
 from pathlib import Path
@@ -121,7 +122,14 @@ def timed_change(page, figure, act, what, latencies):
     figure.evaluate(WATCH_FIGURE)
     start = page.evaluate("() => performance.now()")
     act()
-    page.wait_for_function("() => window.__mracChanged !== null", timeout=30_000)
+    try:
+        page.wait_for_function("() => window.__mracChanged !== null", timeout=30_000)
+    except Exception as exc:  # the page says why (a dead kernel, an error): keep its picture
+        folder = Path(os.environ.get("MRAC_SCREENSHOT_DIR") or tempfile.mkdtemp(prefix="mrac-browser-"))
+        folder.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(folder / "no_new_figure.png"), full_page=True)
+        raise AssertionError(f"the figure did not change within 30 s of: {what}; the page is in "
+                             f"{folder / 'no_new_figure.png'}") from exc
     latencies.append((what, page.evaluate("() => window.__mracChanged") - start))
 
 

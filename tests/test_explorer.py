@@ -1,16 +1,20 @@
 """The explorer driven headless: every control value gives a fresh figure and an honest status."""
 
+import asyncio
 import hashlib
+import io
+import threading
 import warnings
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from PIL import Image
 
 import mrac_lesson
 from mrac_lesson import LESSON_EXAMPLE, MRACInputError
-from mrac_lesson.explorer import BP_VALUES, Explorer
+from mrac_lesson.explorer import BP_VALUES, FRAME_TILES, PREPARE_AFTER, Explorer, _envelope, png_bytes
 from conftest import LESSON_FINAL_ERROR_NORM, WRONG_SIGN_SAMPLES, WRONG_SIGN_T_STOP
 
 CONTROLS = ("gamma_0", "gamma_1", "gamma_2", "gamma_scale", "b_p", "sign_b", "reference", "ref_amplitude",
@@ -198,3 +202,105 @@ def test_no_control_combination_raises_or_goes_stale(explorer, values):
         assert "diverged at t =" in explorer.status_line
     if res.sign_mismatch:
         assert "implemented sign opposite to sgn b_p" in explorer.status_line
+
+
+def fresh_rendering(explorer):
+    """The figure of the explorer's current state with every frame drawn anew (its frame cache emptied)."""
+    tiles = dict(explorer._tiles)
+    explorer._tiles.clear()
+    explorer._render()
+    image = explorer.image.value
+    explorer._tiles.update(tiles)
+    return image
+
+
+def test_frames_from_the_cache_are_the_frames_drawn_anew():
+    explorer = Explorer()
+    reused = 0
+    # the last two toggles meet the views of the first two again (a new scale takes fresh limits)
+    for name, value in [("sign_b", -1.0), ("sign_b", 1.0), ("t_final", 45.0), ("t_final", 20.0),
+                        ("ref_amplitude", 2.5), ("sign_b", -1.0), ("ref_amplitude", 1.0), ("sign_b", 1.0),
+                        ("sign_b", -1.0), ("sign_b", 1.0)]:
+        drawn, cached = explorer.frames_drawn, set(explorer._tiles)
+        explorer.controls[name].value = value
+        if {explorer._frame_key(i) for i in range(len(explorer._panels))} <= cached:
+            assert explorer.frames_drawn == drawn, f"{name} = {value}: frames in the cache were drawn again"
+            reused += 1
+        assert explorer.image.value == fresh_rendering(explorer), f"{name} = {value}: cached frames differ"
+    assert reused >= 2, "the toggles back and forth should have found their frames in the cache"
+    assert len(explorer._tiles) <= FRAME_TILES
+
+
+def test_frames_are_drawn_ahead_while_the_controls_rest():
+    async def session():
+        ex = Explorer()
+
+        async def rest():
+            await asyncio.sleep(PREPARE_AFTER + 0.05)
+            while ex._pending is not None:
+                await asyncio.sleep(0.01)
+
+        await rest()
+        assert ex.frames_prepared > 0 and ex.preparation_error is None
+        assert len(ex._tiles) <= FRAME_TILES
+        drawn = ex.frames_drawn
+        ex.controls["sign_b"].value = -1.0  # the view one step away: drawn ahead, so nothing to draw now
+        assert ex.frames_drawn == drawn and ex.result.diverged
+        # a change while the frames are being drawn ahead stops that work and starts the new view's
+        ex.controls["sign_b"].value = 1.0
+        await asyncio.sleep(PREPARE_AFTER + 0.01)
+        generation = ex._generation
+        ex.controls["ref_amplitude"].value = 2.0
+        assert ex._generation == generation + 1
+        await rest()
+        assert ex.preparation_error is None and len(ex._tiles) <= FRAME_TILES
+        drawn = ex.frames_drawn
+        ex.controls["ref_amplitude"].value = 1.9  # one slider step away
+        assert ex.frames_drawn == drawn
+        assert ex.image.value == fresh_rendering(ex)
+
+    asyncio.run(session())
+
+
+def test_two_threads_never_draw_the_figure_at_once(explorer):
+    # a kernel may deliver the widgets' messages on another thread than the cells' (JupyterLab's subshells)
+    explorer.reset()
+    errors = []
+
+    def drag(name, values):
+        try:
+            for value in values:
+                explorer.controls[name].value = value
+        except Exception as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=drag, args=("b_p", [1.0, 1.5, 2.5, 3.0] * 3)),
+               threading.Thread(target=drag, args=("sign_b", [-1.0, 1.0] * 6))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=120)
+    assert not errors and explorer.last_error is None, (errors, explorer.status_line)
+    explorer.update()  # the controls' final values, drawn once more
+    assert explorer.result.spec == shown_spec(explorer)
+    assert explorer.image.value == fresh_rendering(explorer)
+
+
+def test_the_png_holds_the_canvas_pixels(explorer):
+    explorer.reset()
+    canvas = np.asarray(explorer.figure.canvas.buffer_rgba())
+    assert (canvas[:, :, 3] == 255).all(), "the figure should be opaque (its PNG leaves the alpha out)"
+    decoded = np.asarray(Image.open(io.BytesIO(explorer.image.value)))
+    assert decoded.shape == canvas.shape[:2] + (3,) and np.array_equal(decoded, canvas[:, :, :3])
+    noise = np.random.default_rng(3).integers(0, 256, (7, 5, 4), dtype=np.uint8)
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(png_bytes(noise)))), noise[:, :, :3])
+
+
+@pytest.mark.parametrize("size", [1600, 1601, 8856, 8857, 10001, 12000, 30001])
+def test_the_display_envelope_keeps_the_ends_and_the_peaks(size):
+    t = np.linspace(0.0, 20.0, size)
+    y = np.sin(7.0 * t) * np.exp(0.1 * t) + 1e-3 * np.cos(311.0 * t)
+    te, ye = _envelope(t, y)
+    assert (te[0], ye[0], te[-1], ye[-1]) == (t[0], y[0], t[-1], y[-1]), "the first and last samples are drawn"
+    assert ye.max() == y.max() and ye.min() == y.min(), "the peaks are drawn"
+    assert np.all(np.diff(te) > 0) and te.size <= 1600 + 2 * size // 1600 + 4
