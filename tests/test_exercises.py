@@ -31,14 +31,30 @@ def test_enough_exercises_in_every_content_notebook():
     assert {"recall", "apply", "transfer"} <= levels, f"exercises should range from recall to transfer: {levels}"
 
 
+#: Exercises whose typical mistakes share one explanation by design (two sign slips named alike, say).
+SHARED_EXPLANATION = {"closed_loop_rhs", "gamma_hundredfold", "leakage_term"}
+
+#: Answers no checker can read: each must get words, never a traceback.
+UNREADABLE = ["banana", "abc", "hello", "not an answer", None, 3.0, {"x": 1}, {"k": 1}, {"k_p": -3}, [[1, 2], [3, 4], [5, 6]],
+              (float("nan"), 2), ("x", "y"), ("down", "up", "sideways"), [1.0, 2.0, 3.0, 4.0, 5.0], [1, "two"],
+              object(), float("nan"), True]
+
+
 @pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
 def test_checker_rejects_every_typical_wrong_answer(exercise):
     assert len(exercise.wrong_answers) >= 2
+    messages = set()
     for wrong in exercise.wrong_answers:
         verdict = exercises.check(exercise.name, wrong)
         assert verdict.correct is False, f"{exercise.name}: accepted the wrong answer {wrong!r}"
-        assert verdict.message and "Traceback" not in verdict.message
+        assert len(verdict.message) > 20 and "Traceback" not in verdict.message, verdict.message
         assert "could not be checked" not in verdict.message, f"{exercise.name}: {wrong!r} read as unreadable"
+        messages.add(verdict.message)
+    if exercise.name in SHARED_EXPLANATION:
+        assert len(messages) < len(exercise.wrong_answers), f"{exercise.name} left SHARED_EXPLANATION: remove it there"
+    else:
+        assert len(messages) == len(exercise.wrong_answers), \
+            f"{exercise.name}: each typical mistake should get its own message"
 
 
 @pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
@@ -46,8 +62,10 @@ def test_unanswered_and_unreadable_answers_get_words_not_tracebacks(exercise):
     not_attempted = exercises.check(exercise.name, ...)
     assert not_attempted.correct is None and not not_attempted.attempted
     assert "replace the ..." in not_attempted.message
-    verdict = exercises.check(exercise.name, "not an answer")
-    assert verdict.correct is False and verdict.message
+    for junk in UNREADABLE:
+        verdict = exercises.check(exercise.name, junk)
+        assert verdict.correct is False and verdict.message, f"{exercise.name}: {junk!r} -> {verdict.message!r}"
+        assert "Traceback" not in verdict.message, f"{exercise.name}: {junk!r} -> {verdict.message!r}"
 
 
 @pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])

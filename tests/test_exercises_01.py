@@ -59,9 +59,6 @@ WRONG = [
     ("stable_plant_signs_differ", ([1.0], [2.0]), "degree at least 1"),
 ]
 
-UNREADABLE = ["abc", None, 3.0, {"k_p": -3}, [[1, 2], [3, 4], [5, 6]], (float("nan"), 2), ("x", "y"),
-              ("down", "up", "sideways")]
-
 
 def test_the_notebook_registers_five_exercises_from_recall_to_transfer():
     registered = ml.exercises.exercises("01")
@@ -85,16 +82,6 @@ def test_wrong_answers_say_what_is_wrong(name, answer, words):
     verdict = ml.exercises.check(name, answer)
     assert verdict.correct is False
     assert words in verdict.message, verdict.message
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_unreadable_answers_give_a_message_not_a_traceback(name):
-    for answer in UNREADABLE:
-        verdict = ml.exercises.check(name, answer)
-        assert verdict.correct is False, f"{name}: {answer!r}"
-        assert verdict.message and "Traceback" not in verdict.message
-
-
 
 
 def test_the_exercise_plants_are_what_the_prompts_say():

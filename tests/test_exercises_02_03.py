@@ -107,8 +107,6 @@ WRONG = [
     ("failed_hypothesis", {"a": 5, "b": 1, "c": 2, "d": 4, "e": 5}, "no single s_b"),
 ]
 
-UNREADABLE = ["abc", "not an answer", None, 3.0, {"k": 1}, [[1, 2], [3, 4], [5, 6]], (float("nan"), 2), ("x", "y")]
-
 
 def test_each_notebook_registers_its_exercises_from_recall_to_transfer():
     for prefix, names, notebook in (("02", NAMES_02, "02_canonical_mrac_model"),
@@ -136,16 +134,6 @@ def test_wrong_answers_say_what_is_wrong(name, answer, words):
     verdict = ml.exercises.check(name, answer)
     assert verdict.correct is False
     assert words in verdict.message, verdict.message
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_unreadable_answers_give_a_message_not_a_traceback(name):
-    for answer in UNREADABLE:
-        verdict = ml.exercises.check(name, answer)
-        assert verdict.correct is False, f"{name}: {answer!r} -> {verdict.message}"
-        assert verdict.message and "Traceback" not in verdict.message
-
-
 
 
 def test_a_right_hand_side_that_breaks_is_reported_in_words():

@@ -26,9 +26,6 @@ RIGHT = {
     "new_example_design": ([0.75, 2.0, -1.0], [[5 / 4, 1 / 4], [1 / 4, 1 / 4]]),
 }
 
-UNREADABLE = ["banana", None, [1.0, 2.0, 3.0, 4.0, 5.0], {"x": 1}, float("nan")]
-
-
 def test_registered_in_order_with_levels():
     assert [e.name for e in exercises("04_wrong_sign")] == NAMES_04
     assert [e.name for e in exercises("05_second_order_example")] == NAMES_05
@@ -43,34 +40,6 @@ def test_right_answer_accepted(name):
     assert verdict.message
 
 
-@pytest.mark.parametrize("name", NAMES_04 + NAMES_05)
-def test_wrong_answers_rejected_with_a_message(name):
-    exercise = EXERCISES[name]
-    assert len(exercise.wrong_answers) >= 2
-    messages = set()
-    for wrong in exercise.wrong_answers:
-        verdict = check(name, wrong)
-        assert verdict.correct is False, f"{name} accepted the typical wrong answer {wrong!r}"
-        assert len(verdict.message) > 20 and "could not be checked" not in verdict.message, verdict.message
-        messages.add(verdict.message)
-    assert len(messages) == len(exercise.wrong_answers), f"{name}: each typical mistake should get its own message"
-
-
-@pytest.mark.parametrize("name", NAMES_04 + NAMES_05)
-@pytest.mark.parametrize("junk", UNREADABLE, ids=repr)
-def test_unreadable_answer_gives_a_message(name, junk):
-    verdict = check(name, junk)
-    assert verdict.correct is False
-    assert verdict.message and "Traceback" not in verdict.message
-
-
-@pytest.mark.parametrize("name", NAMES_04 + NAMES_05)
-def test_not_attempted(name):
-    verdict = check(name, ...)
-    assert verdict.correct is None and not verdict.attempted
-
-
-# -- specific messages: the checker names the mistake ---------------------------------------------------------
 def test_coefficient_messages():
     assert "RIGHT sign" in check("wrong_sign_coefficient", 0).message
     assert "|b_p| where the sign belongs" in check("wrong_sign_coefficient", 6).message

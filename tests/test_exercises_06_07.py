@@ -6,7 +6,7 @@ import pytest
 import sympy as sp
 
 import mrac_lesson as ml
-from mrac_lesson.exercises import EXERCISES, check, exercises
+from mrac_lesson.exercises import check, exercises
 
 a, a_m, b_p, b_m = sp.symbols("a a_m b_p b_m", real=True)
 
@@ -24,9 +24,6 @@ RIGHT = {
     "frozen_loop_eigenvalues": [0.8 + 1.34907376j, 0.8 - 1.34907376j],
     "bench_third_order": -0.5 * 0.2 * 0.1 ** 3 / 6,
 }
-
-UNREADABLE = ["hello", None, {"x": 1}, [1, "two"], object(), float("nan")]
-
 
 def names(notebook):
     return [e.name for e in exercises(notebook)]
@@ -46,26 +43,6 @@ def test_right_answer_is_accepted(name):
     verdict = check(name, RIGHT[name])
     assert verdict.correct is True, verdict.message
     assert verdict.message and "could not be checked" not in verdict.message
-
-
-@pytest.mark.parametrize("name", sorted(RIGHT))
-def test_typical_wrong_answers_are_rejected_with_a_specific_message(name):
-    exercise = EXERCISES[name]
-    messages = set()
-    for wrong in exercise.wrong_answers:
-        verdict = check(name, wrong)
-        assert verdict.correct is False, (name, wrong)
-        assert len(verdict.message) > 20 and "could not be checked" not in verdict.message, (name, wrong)
-        messages.add(verdict.message)
-    assert len(messages) == len(exercise.wrong_answers), f"{name}: each typical mistake gets its own explanation"
-
-
-@pytest.mark.parametrize("name", sorted(RIGHT))
-def test_unreadable_answers_get_a_message(name):
-    for junk in UNREADABLE:
-        verdict = check(name, junk)
-        assert verdict.correct is False and verdict.message, (name, junk)
-    assert check(name, ...).correct is None
 
 
 def test_the_sign_mistakes_are_named():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from mrac_lesson.exercises import EXERCISES, check, exercises
+from mrac_lesson.exercises import check, exercises
 
 A_M = np.array([[0.0, 1.0], [-3.0, -4.0]])
 
@@ -42,18 +42,6 @@ def test_other_spellings_of_right_answers_are_accepted():
     assert check("miswired_junction_sign", -1.0).correct
     assert check("environment_tolerances", {"plain script": 1e-13, "adaptive solver": 1e-7, "block diagram": 1e-5,
                                             "symbolic": 1e-6, "compiled": 0}).correct
-
-
-@pytest.mark.parametrize("name", sorted(RIGHT))
-def test_typical_wrong_answers_are_rejected_with_a_specific_message(name):
-    exercise = EXERCISES[name]
-    messages = set()
-    for wrong in exercise.wrong_answers:
-        verdict = check(name, wrong)
-        assert verdict.correct is False, (name, wrong)
-        assert len(verdict.message) > 20 and "could not be checked" not in verdict.message, (name, wrong)
-        messages.add(verdict.message)
-    assert len(messages) == len(exercise.wrong_answers), f"{name}: each typical mistake gets its own explanation"
 
 
 @pytest.mark.parametrize("name", sorted(RIGHT))

@@ -5,7 +5,6 @@ student can act on (each wrong answer with its own, specific message where the m
 input (text, None, the wrong shape, nan, a function that raises) gives a message, never a traceback.
 """
 
-import numpy as np
 import pytest
 
 from mrac_lesson.exercises import EXERCISES, check, exercises
