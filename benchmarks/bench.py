@@ -65,20 +65,14 @@ def first_use_seconds(call, cache_dir):
 
 async def sign_toggles():
     """Seconds of sign toggles in a running event loop: after the controls rested, and with the frames wiped."""
-    from mrac_lesson.explorer import PREPARE_AFTER, Explorer
+    from mrac_lesson.explorer import Explorer
 
     explorer = Explorer()
-
-    async def rest():
-        await asyncio.sleep(PREPARE_AFTER + 0.05)
-        while explorer._pending is not None:
-            await asyncio.sleep(0.01)
-
     ahead, cold = [], []
     for b_p in (2.0, 1.9, 1.8, 1.7, 1.6, 1.5):
         for sign_b in (-1.0, 1.0):
             explorer.controls["b_p"].value = b_p
-            await rest()
+            await explorer.drawn_ahead()
             t0 = time.perf_counter()
             explorer.controls["sign_b"].value = sign_b
             ahead.append(time.perf_counter() - t0)

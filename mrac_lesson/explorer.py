@@ -28,6 +28,7 @@ import contextlib
 import html
 import struct
 import threading
+import time
 import warnings
 import zlib
 
@@ -646,15 +647,19 @@ class Explorer:
         try:
             loop = asyncio.get_running_loop()
         except RuntimeError:
-            return
+            loop = None
         if self._pending is not None and self._pending[0] is loop:
             self._pending[1].cancel()
         self._pending = None
+        if loop is None:
+            return
         work = self._preparations()
 
         def step():
             # a redraw since, or one waiting (on this thread or another), makes this work obsolete
             if self._update_waiting or generation != self._generation or not self._lock.acquire(blocking=False):
+                if generation == self._generation:
+                    self._pending = None  # still the latest work: it ends here
                 return
             try:
                 self._pending = None
@@ -669,6 +674,17 @@ class Explorer:
                 self._lock.release()
 
         self._pending = (loop, loop.call_later(PREPARE_AFTER, step))
+
+    async def drawn_ahead(self, timeout: float = 30.0):
+        """Wait, in the running event loop, until the drawing ahead after the last change has finished.
+
+        Returns at once when nothing is being drawn ahead; raises ``TimeoutError`` after ``timeout`` seconds.
+        """
+        deadline = time.monotonic() + timeout
+        while self._pending is not None:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"the explorer was still drawing ahead after {timeout:g} s")
+            await asyncio.sleep(0.01)
 
     def _preparations(self):
         """Draw the missing frame tiles of each view of :meth:`_neighbours`, yielding after each piece of work.

@@ -234,13 +234,7 @@ def test_frames_from_the_cache_are_the_frames_drawn_anew():
 def test_frames_are_drawn_ahead_while_the_controls_rest():
     async def session():
         ex = Explorer()
-
-        async def rest():
-            await asyncio.sleep(PREPARE_AFTER + 0.05)
-            while ex._pending is not None:
-                await asyncio.sleep(0.01)
-
-        await rest()
+        await ex.drawn_ahead()
         assert ex.frames_prepared > 0 and ex.preparation_error is None
         assert len(ex._tiles) <= FRAME_TILES
         drawn = ex.frames_drawn
@@ -252,7 +246,7 @@ def test_frames_are_drawn_ahead_while_the_controls_rest():
         generation = ex._generation
         ex.controls["ref_amplitude"].value = 2.0
         assert ex._generation == generation + 1
-        await rest()
+        await ex.drawn_ahead()
         assert ex.preparation_error is None and len(ex._tiles) <= FRAME_TILES
         drawn = ex.frames_drawn
         ex.controls["ref_amplitude"].value = 1.9  # one slider step away
