@@ -11,7 +11,7 @@ import sympy as sp
 
 import mrac_lesson as ml
 from mrac_lesson import symbolic
-from mrac_lesson.cross_check import compiled_rhs
+from mrac_lesson.cross_check import rhs_check
 from conftest import LESSON_P, LESSON_THETA_STAR
 
 ORDERS = (1, 2, 3, 4)
@@ -127,15 +127,9 @@ def test_the_matching_parameters_of_the_example():
     dict(a_p=(1.0, 0.0, 2.0, 1.0), a_m=(1.0, 4.0, 6.0, 4.0), b_m=1.0, b_p=3.0),
 ])
 def test_the_lambdified_rhs_is_the_compiled_one(changes):
-    spec = ml.LESSON_EXAMPLE.replace(**changes)
-    loop = ml.ClosedLoop(spec)
-    f = symbolic.rhs_function(spec)
-    rng = np.random.default_rng(1)
-    z = 2 * rng.standard_normal((50, 3 * spec.order + 1))
-    r = rng.uniform(-2, 2, 50)
-    core = compiled_rhs(loop, z, r)   # the one wrapper around the compiled right-hand side
-    mine = np.array([f(zk, rk) for zk, rk in zip(z, r)])
-    assert np.max(np.abs(mine - core)) <= 1e-12 * max(1.0, np.abs(core).max())
+    # the package's own comparison at random states (cross_check.rhs_check, the row notebook 09 shows)
+    row = rhs_check(ml.LESSON_EXAMPLE.replace(**changes), samples=50, seed=1)
+    assert row.passed and row.samples == 50 and row.max_deviation <= 1e-12 * row.scale, row
 
 
 def test_the_lambdified_rhs_sees_a_wrong_sign():
