@@ -100,6 +100,24 @@ def local_only(context, base: str) -> list:
     return outside
 
 
+@contextlib.contextmanager
+def local_browser(base: str):
+    """Headless Chromium with a 1500 x 1100 page context that reaches only ``base``; yields ``(context, outside)``.
+
+    ``outside`` records the requests aborted (:func:`local_only`): on a closed network they would hang.
+    """
+    from playwright import sync_api  # (imported by require_browser() before any test gets here)
+
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        context = browser.new_context(viewport={"width": 1500, "height": 1100})
+        try:
+            yield context, local_only(context, base)
+        finally:
+            context.close()
+            browser.close()
+
+
 def shoot(locator, name):
     image = locator.screenshot()
     folder = os.environ.get("MRAC_SCREENSHOT_DIR")

@@ -16,8 +16,8 @@ import sys
 
 import pytest
 
-from browser_support import (CHROMIUM, CHROMIUM_ARGS, EXPLORER, free_port, local_only, move_sliders_and_flip_sign,
-                             private_jupyter_env, report_latencies, require_browser, shoot, start_server, stop_server)
+from browser_support import (EXPLORER, free_port, local_browser, move_sliders_and_flip_sign, private_jupyter_env,
+                             report_latencies, require_browser, shoot, start_server, stop_server)
 
 sync_api = require_browser()
 
@@ -49,18 +49,12 @@ def jupyterlab(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(jupyterlab):
     base = jupyterlab["base"]
-    with sync_api.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        context = browser.new_context(viewport={"width": 1500, "height": 1100})
-        # Only the loopback server: an outside request would hang on this network, so abort it at once.
-        local_only(context, base)
+    with local_browser(base) as (context, _outside):  # only the loopback server
         pg = context.new_page()
         pg.set_default_timeout(60_000)
         pg.goto(f"{base}/lab/tree/{jupyterlab['notebook']}?token={jupyterlab['token']}")
         pg.wait_for_selector(".jp-Notebook", timeout=90_000)
         yield pg
-        context.close()
-        browser.close()
 
 
 def run_all_cells(page):

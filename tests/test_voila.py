@@ -22,9 +22,8 @@ import sys
 
 import pytest
 
-from browser_support import (CHROMIUM, CHROMIUM_ARGS, EXPLORER, NOTEBOOK_DIR, free_port, local_only,
-                             move_sliders_and_flip_sign, private_jupyter_env, report_latencies, require_browser,
-                             shoot, start_server, stop_server)
+from browser_support import (EXPLORER, NOTEBOOK_DIR, free_port, local_browser, move_sliders_and_flip_sign,
+                             private_jupyter_env, report_latencies, require_browser, shoot, start_server, stop_server)
 
 sync_api = require_browser()
 pytest.importorskip("voila", reason="voila is not installed (the suite extra installs it)")
@@ -59,10 +58,7 @@ def voila_app(tmp_path_factory):
 @pytest.fixture(scope="module")
 def app_page(voila_app):
     base = voila_app["base"]
-    with sync_api.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        context = browser.new_context(viewport={"width": 1500, "height": 1100})
-        outside = local_only(context, base)  # recorded, then aborted: on a closed network they would hang
+    with local_browser(base) as (context, outside):  # outside requests recorded, then aborted
         context.add_init_script(RECORD_CSP)
         pg = context.new_page()
         sockets = []
@@ -70,8 +66,6 @@ def app_page(voila_app):
         pg.set_default_timeout(60_000)
         pg.goto(f"{base}/", timeout=180_000)
         yield dict(page=pg, outside=outside, sockets=sockets)
-        context.close()
-        browser.close()
 
 
 @pytest.fixture(scope="module")
