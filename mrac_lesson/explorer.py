@@ -11,9 +11,11 @@ are drawn once by the functions of :mod:`mrac_lesson.plotting`.
 
 Speed: text is what makes a matplotlib draw slow, so each panel's frame (axes,
 ticks, labels) is kept as a bitmap per set of axis limits (:meth:`Explorer._compose`),
-a change that moves lines only draws lines, and while the controls rest the
-frames of the views one control step away (the other sign first) are drawn
-ahead from the kernel's event loop (:meth:`Explorer._prepare_while_idle`).
+new limits are whole tick spacings (so nearby runs share frames), a change that
+moves lines only draws lines, and the frames a reader may ask for next are drawn
+ahead from the kernel's event loop (:meth:`Explorer._prepare_while_idle`): a
+drag's next step at once, the views one control step away (the other sign
+first) once the controls rest.
 
 Figures: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` dashed;
 ``V(t)`` with ``V(0)`` and the wrong-sign mixed term of ``04_wrong_sign``; ``u(t)``.
@@ -26,6 +28,7 @@ import base64
 import collections
 import contextlib
 import html
+import itertools
 import struct
 import threading
 import time
@@ -55,13 +58,13 @@ B_MINUS, B_PLUS = SignDefiniteSet(-5.0, -0.1), SignDefiniteSet(0.1, 5.0)
 BP_VALUES = tuple(float(v) for v in np.round(np.concatenate([np.arange(-50, 0), np.arange(1, 51)]) * 0.1, 1))
 #: Settings of the spec that the explorer's controls set (the others stay as in the spec).
 CONTROLLED = ("Gamma", "b_p", "sign_b", "reference", "ref_amplitude", "ref_frequency", "t_final")
-#: Controls whose neighbouring values are prepared while idle, in this order (after the sign toggle): those
-#: whose next value changes the frame of several panels at once (the time axis, the size of every signal, the
-#: kind of command). A step of the other sliders changes one panel's frame at most, which costs no more to
-#: draw when asked for than the drawing ahead it would wait for.
-NEIGHBOUR_ORDER = ("t_final", "ref_amplitude", "reference")
+#: Controls whose neighbouring values are prepared first while idle, in this order (after the sign toggle):
+#: the sliders whose next value changes the frame of several panels at once (the time axis, the size of
+#: every signal). The other sliders' steps follow (a step of those changes one panel's frame now and then),
+#: and the other kinds of command come last (a new kind changes every panel's frame, but is asked for less often).
+NEIGHBOUR_ORDER = ("t_final", "ref_amplitude")
 #: Frames kept, one bitmap per panel and set of axis limits (about 0.4 MB each at the default size).
-FRAME_TILES = 32
+FRAME_TILES = 48
 #: Seconds the controls must rest before the frames of the neighbouring views are drawn ahead.
 PREPARE_AFTER = 0.25
 #: Seconds between two pieces of that work (each draws one panel's frame, a few tens of milliseconds).
@@ -93,28 +96,48 @@ def _decade_above(value: float) -> float:
     return float(10.0 ** np.ceil(np.log10(1.2 * value)))
 
 
+#: Tick spacings of a linear axis, times a power of ten (the same steps as the limits of :func:`_sticky_ylim`).
+TICK_STEPS = (1.0, 2.0, 2.5, 5.0, 10.0)
+
+
+def _tick_step(value: float) -> float:
+    """The smallest of 1, 2, 2.5, 5 times a power of ten that is >= ``value`` (a tick spacing), for ``value > 0``."""
+    power = 10.0 ** np.floor(np.log10(value))
+    return float(next(m for m in TICK_STEPS if m * power >= value * (1 - 1e-12)) * power)
+
+
 def _sticky_ylim(ax, lo: float, hi: float, fresh: bool = False):
     """Set y-limits around ``[lo, hi]`` unless the current ones still fit well.
 
-    Limits stay while the data fill at least 40 % of them, so that dragging a
+    Limits stay while the data fill at least 30 % of them, so that dragging a
     slider mostly moves lines and seldom redraws ticks; when the data leave
     them, the side they left by gets a quarter of the span as headroom
-    (``fresh``: no headroom, the limits of a new scale). On a
-    symmetric-log axis the ends are whole decades, so the frames of diverged
-    runs recur (and are reused, see :meth:`Explorer._compose`).
+    (``fresh``: new limits in any case, without headroom: a new scale, a new
+    figure). New limits are whole multiples of a tick spacing (about a quarter
+    of the span: 1, 2, 2.5 or 5 times a power of ten), so the limits of nearby
+    runs coincide and their frames recur (and are reused, see
+    :meth:`Explorer._compose`); data that stay on one side of zero get a fifth
+    of a spacing beyond it. On a symmetric-log axis the ends are whole decades,
+    for the same reason.
     """
     if not (np.isfinite(lo) and np.isfinite(hi)):
         return
     cur_lo, cur_hi = ax.get_ylim()
     span = hi - lo
-    if cur_lo <= lo and hi <= cur_hi and span >= 0.4 * (cur_hi - cur_lo):
+    if not fresh and cur_lo <= lo and hi <= cur_hi and span >= 0.3 * (cur_hi - cur_lo):
         return
     if ax.get_yscale() == "symlog":
         ax.set_ylim(-_decade_above(-lo) if lo < 0 else -0.1, _decade_above(hi) if hi > 0 else 0.1)
         return
-    pad = 0.08 * span if span > 0 else max(abs(hi), 1.0) * 0.1
+    if not span > 0:
+        span = max(abs(hi), 1.0) * 0.2
     grow = 0.0 if fresh else 0.25 * span
-    ax.set_ylim(lo - pad - (grow if lo < cur_lo else 0.0), hi + pad + (grow if hi > cur_hi else 0.0))
+    bottom = lo - 0.04 * span - (grow if lo < cur_lo else 0.0)
+    top = hi + 0.04 * span + (grow if hi > cur_hi else 0.0)
+    step = _tick_step((top - bottom) / 4)
+    bottom = -0.2 * step if lo >= 0 > bottom else float(np.floor(bottom / step)) * step
+    top = 0.2 * step if hi <= 0 < top else float(np.ceil(top / step)) * step
+    ax.set_ylim(bottom, top)
 
 
 def _nice_ceiling(value: float) -> float:
@@ -141,11 +164,24 @@ def _set_scale(ax, scale: str):
         ax.yaxis.set_major_formatter(FuncFormatter(_plain_symlog_label))
     else:
         ax.set_yscale("linear")
-        ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=5, steps=TICK_STEPS))
 
 
 def _one_step_away(control):
-    """The values of a ``FloatSlider`` one step below and above its value, within its range."""
+    """The values of a slider one step below and above its value, within its range.
+
+    A ``FloatSlider`` steps by ``step``, a ``FloatLogSlider`` by ``step`` in the exponent, a
+    ``SelectionSlider`` to the neighbouring options; a ``Dropdown`` goes to any other option.
+    """
+    if isinstance(control, widgets.Dropdown):
+        return [value for value in control.options if value != control.value]
+    if isinstance(control, widgets.SelectionSlider):
+        i = list(control.options).index(control.value)
+        return [control.options[j] for j in (i - 1, i + 1) if 0 <= j < len(control.options)]
+    if isinstance(control, widgets.FloatLogSlider):
+        exponent = np.log10(control.value)
+        return [float(control.base ** e) for e in (exponent - control.step, exponent + control.step)
+                if control.min - 1e-9 <= e <= control.max + 1e-9]
     return [float(v) for v in (control.value - control.step, control.value + control.step)
             if control.min - 1e-9 <= v <= control.max + 1e-9]
 
@@ -191,22 +227,59 @@ def _grid_cells(fig, axes):
     return cells
 
 
+#: The widest tick labels the explorer's axes are laid out for, by side (the axis names stay clear of them).
+WIDEST_TICK_LABEL = {"left": "\u22120.025", "right": "\u22120.0015"}
+
+
+def _fix_axis_labels(fig, axes):
+    """Pin every axis name of ``axes`` where matplotlib puts it now, clear of tick labels up to
+    :data:`WIDEST_TICK_LABEL` wide (the first draw of the figure happens here).
+
+    Otherwise each draw measures every tick label of the axes and its siblings to place the name (about a
+    fifth of the time of a frame); pinned, a frame's drawing skips that pass.
+    """
+    canvas = fig.canvas
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    for ax in axes:
+        box = ax.get_window_extent(renderer)
+        for axis in (ax.xaxis, ax.yaxis):
+            if not axis.label.get_text():
+                continue
+            if axis is ax.xaxis:  # below the tick labels, whose height does not change: where it is
+                x, y_px = axis.label.get_position()
+                axis.set_label_coords(x, (y_px - box.y0) / box.height)
+                continue
+            x_px, y = axis.label.get_position()
+            labels = [t for t in axis.get_ticklabels() if t.get_visible() and t.get_text()]
+            now = max((t.get_window_extent(renderer).width for t in labels), default=0.0)
+            font = labels[0].get_fontproperties() if labels else axis.label.get_fontproperties()
+            side = axis.get_label_position()
+            widest, _, _ = renderer.get_text_width_height_descent(WIDEST_TICK_LABEL[side], font, ismath=False)
+            shift = max(0.0, widest - now)
+            right = side == "right"
+            x_px = x_px + shift if right else x_px - shift
+            axis.set_label_coords((x_px - box.x0) / box.width, y)
+
+
 def _png_chunk(tag: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
 
 
 def png_bytes(rgba) -> bytes:
-    """A PNG of the opaque image ``rgba`` (height x width x 4 uint8), as RGB, filter none, deflate level 1.
+    """A PNG of the image ``rgba`` (height x width x 4 uint8): RGBA, filter none, deflate level 1.
 
-    The figure is mostly flat colour, so the row filters a general encoder tries buy nothing here; this
-    writes the same pixels as Pillow's fastest setting in about half the time (a redraw's largest part).
+    The figure is mostly flat colour, so the row filters a general encoder tries buy nothing here, and
+    leaving the (opaque) alpha in costs less than taking it out; this writes the same pixels as Pillow's
+    fastest setting in about a third of the time (a redraw's largest part).
     """
     height, width = rgba.shape[:2]
-    rows = np.zeros((height, 1 + 3 * width), np.uint8)  # each row: filter type 0, then R G B ...
-    rows[:, 1:] = rgba[:, :, :3].reshape(height, 3 * width)
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, truecolour, no interlace
+    rows = np.empty((height, 1 + 4 * width), np.uint8)  # each row: filter type 0, then R G B A ...
+    rows[:, 0] = 0
+    rows[:, 1:] = np.asarray(rgba, np.uint8).reshape(height, 4 * width)
+    header = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)  # 8 bits, truecolour with alpha, no interlace
     return (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
-            + _png_chunk(b"IDAT", zlib.compress(rows.tobytes(), 1)) + _png_chunk(b"IEND", b""))
+            + _png_chunk(b"IDAT", zlib.compress(rows, 1)) + _png_chunk(b"IEND", b""))
 
 
 def _v_dot_held(result) -> bool:
@@ -344,8 +417,12 @@ class Explorer:
                         frameon=False, borderaxespad=0.1)
         ax_V.legend(handles=lines["V"] + lines["V0"] + lines["mixed"], loc="lower left", bbox_to_anchor=(0.0, 1.0),
                     fontsize="x-small", ncols=3, frameon=False, borderaxespad=0.1)
+        # plain-text labels and fixed title places: mathtext and the title's placement pass slow a frame down
+        ax_V.set_ylabel("V (energy units)")
+        ax_u.set_ylabel("u (input units)")
         for ax in (ax_track, ax_theta, ax_V):
-            ax.set_title("")
+            ax.set_title("", y=1.0)
+        ax_u.set_title(ax_u.get_title(), y=1.0)
         ax_V.set_zorder(ax_mixed.get_zorder() + 1)  # V and its legend above the mixed term
         ax_V.patch.set_visible(False)
         # the panels share one time axis: its tick labels and its name on the bottom row only
@@ -353,7 +430,10 @@ class Explorer:
             ax.tick_params(labelbottom=False)
             ax.set_xlabel("")
         for ax in self._axes:
+            _set_scale(ax, "linear")  # the explorer's ticks from the start, as after a return from symlog
             ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+        self._set_view(first, fresh=True)
+        _fix_axis_labels(fig, self._axes)
         self.figure = fig
         self._lines = lines
         # The frame (axes, ticks, labels) is kept as one bitmap per panel (a cell of the grid) for each set
@@ -382,8 +462,11 @@ class Explorer:
     # state -------------------------------------------------------------------
     def parameters(self) -> dict:
         """The settings the controls give (keywords of :meth:`LoopSpec.replace`)."""
-        return self._parameters_of({name: control.value for name, control in self.controls.items()
-                                    if name != "reset"})
+        return self._parameters_of(self._current_values())
+
+    def _current_values(self) -> dict:
+        """The value of each control, by name (the reset button has none)."""
+        return {name: control.value for name, control in self.controls.items() if name != "reset"}
 
     def _parameters_of(self, values: dict) -> dict:
         """The settings given by ``values``, a value for each control by name."""
@@ -395,22 +478,49 @@ class Explorer:
     def _neighbours(self):
         """Settings one control step away from the current ones, the likeliest next first.
 
-        The other sign, then the controls of :data:`NEIGHBOUR_ORDER` one step down and up (the other
-        kinds of command for the reference): views a reader often asks for next whose frames differ in
-        several panels, drawn while the kernel waits (:meth:`_prepare_while_idle`).
+        The other sign, then the sliders of :data:`NEIGHBOUR_ORDER` one step down and up, then the other
+        sliders one step down and up, then the other kinds of command: views a reader may ask for next,
+        drawn while the kernel waits (:meth:`_prepare_while_idle`).
         """
-        values = {name: control.value for name, control in self.controls.items() if name != "reset"}
+        values = self._current_values()
         yield self._parameters_of(dict(values, sign_b=-values["sign_b"]))
-        for name in NEIGHBOUR_ORDER:
+        rest = [name for name in values if name not in NEIGHBOUR_ORDER + ("sign_b", "reference")]
+        for name in NEIGHBOUR_ORDER + tuple(rest) + ("reference",):
             control = self.controls[name]
             if control.disabled:
                 continue
-            if isinstance(control, widgets.Dropdown):
-                steps = [value for value in control.options if value != control.value]
-            else:
-                steps = _one_step_away(control)
-            for value in steps:
+            for value in _one_step_away(control):
                 yield self._parameters_of(dict(values, **{name: value}))
+
+    def _momentum(self, change):
+        """The settings one more step on from ``change`` (a slider's move), where a drag goes next; else ``None``.
+
+        A slider moved from ``old`` to ``new`` goes on to ``new + (new - old)`` (times ``new / old`` on a
+        log slider, the next option of a selection slider), if that is within its range.
+        """
+        if change is None:
+            return None
+        control, old, new = change["owner"], change["old"], change["new"]
+        name = next((key for key, value in self.controls.items() if value is control), None)
+        if name is None or control.disabled or old == new:
+            return None
+        if isinstance(control, widgets.SelectionSlider):
+            options = list(control.options)
+            index = 2 * options.index(new) - options.index(old)
+            if not 0 <= index < len(options):
+                return None
+            value = options[index]
+        elif isinstance(control, widgets.FloatLogSlider):
+            value = float(new * (new / old))
+            if not control.min - 1e-9 <= np.log10(value) / np.log10(control.base) <= control.max + 1e-9:
+                return None
+        elif isinstance(control, widgets.FloatSlider):
+            value = float(new + (new - old))
+            if not control.min - 1e-9 <= value <= control.max + 1e-9:
+                return None
+        else:  # the sign toggle, the kind of command: no direction to go on in
+            return None
+        return self._parameters_of(dict(self._current_values(), **{name: value}))
 
     def reset(self):
         """Put every control back to the explorer's starting spec and redraw once."""
@@ -434,22 +544,25 @@ class Explorer:
         finally:
             self._holding = False
 
-    def _on_change(self, _change):
+    def _on_change(self, change):
         if not self._holding:
-            self.update()
+            self._refresh(change)
 
-    # drawing -----------------------------------------------------------------
     def update(self):
         """Simulate with the current controls and redraw; never raises.
 
         Thread-safe: a kernel may deliver the widgets' messages on another thread than the cells'
         (JupyterLab's subshells), and one figure must never be drawn by two threads at once.
         """
+        self._refresh(None)
+
+    def _refresh(self, change):
+        """Redraw after ``change`` (a traitlets change of one control, or ``None``), then draw ahead."""
         self._update_waiting = True  # drawing ahead gives way (a lock is not fair between threads)
         with self._lock:
             self._update_waiting = False
             self._update()
-            self._prepare_while_idle()
+            self._prepare_while_idle(self._momentum(change))
 
     def _update(self):
         self.updates += 1
@@ -525,27 +638,31 @@ class Explorer:
                 mark.set_xdata([res.t_stop] * 2)
         self._set_view(res)
 
-    def _set_view(self, res):
+    def _set_view(self, res, fresh: bool = False):
         """The scale and the limits of every panel for the run ``res`` (the frame; the lines are not touched).
 
         A diverged run is shown up to just past its stop, on a symmetric-log scale that shows the growth.
+        The y-limits stay while they fit (:func:`_sticky_ylim`), unless ``fresh`` or the scale changes.
         """
         ax_track, ax_theta, ax_V, ax_mixed, ax_u = self._axes
         diverged = res.t_stop is not None
         x_end = _nice_ceiling(min(res.t_final, 1.15 * res.t_stop) if diverged else res.t_final)
         scale = "symlog" if diverged else "linear"
-        fresh = set()
+        fresh = set(self._axes) if fresh else set()
         for ax in self._axes:
             if ax.get_yscale() != scale:
                 _set_scale(ax, scale)
-                ax.set_ylim(0.0, 1.0)  # forces _sticky_ylim to choose fresh limits
                 fresh.add(ax)
+        # the last sample of a diverged run is past the bound, often by orders of magnitude (the growth
+        # outruns any step): the limits leave it out and its line leaves the panel there, so that the
+        # frames of nearby runs coincide
+        n = res.t.size - 1 if diverged and res.t.size > 1 else res.t.size
         spans = [
-            (ax_track, np.concatenate([res.x.ravel(), res.xm.ravel()])),
-            (ax_theta, np.concatenate([res.theta.ravel(), res.theta_star])),
-            (ax_V, np.append(res.V, 0.0)),
-            (ax_mixed, np.append(res.mixed_term, [-1e-3, 1e-3])),
-            (ax_u, res.u),
+            (ax_track, np.concatenate([res.x[:n].ravel(), res.xm[:n].ravel()])),
+            (ax_theta, np.concatenate([res.theta[:n].ravel(), res.theta_star])),
+            (ax_V, np.append(res.V[:n], 0.0)),
+            (ax_mixed, np.append(res.mixed_term[:n], [-1e-3, 1e-3])),
+            (ax_u, res.u[:n]),
         ]
         for ax, values in spans:
             _sticky_ylim(ax, float(np.nanmin(values)), float(np.nanmax(values)), fresh=ax in fresh)
@@ -632,15 +749,17 @@ class Explorer:
         self.image.value = png_bytes(np.asarray(self.figure.canvas.buffer_rgba()))
 
     # drawing ahead -----------------------------------------------------------
-    def _prepare_while_idle(self):
-        """Once the controls rest, draw the frames of the views one control step away, a panel at a time.
+    def _prepare_while_idle(self, momentum=None):
+        """Draw the frames of the views a reader may ask for next, a panel at a time, between messages.
 
-        Runs from the kernel's event loop (JupyterLab, Voila) between messages, :data:`PREPARE_AFTER`
-        seconds after the last change, one panel's frame at a time with a pause of :data:`PREPARE_PAUSE`
-        between two: a control moved meanwhile waits for one panel's drawing at most, and cancels the
-        rest. The frames go to the cache of :meth:`_compose`, so the sign toggle, a
-        slider's next step or another reference finds its frame drawn. Without a running event loop (a
-        script, the tests) nothing is drawn ahead.
+        Runs from the kernel's event loop (JupyterLab, Voila). ``momentum`` (the settings one more step
+        along a slider's move, see :meth:`_momentum`) is prepared at once: a drag that goes on finds
+        its frame drawn, and one that stops cost nothing visible. The views one control step away
+        (:meth:`_neighbours`) follow once the controls have rested :data:`PREPARE_AFTER` seconds,
+        one panel's frame at a time with a pause of :data:`PREPARE_PAUSE` after each: a control moved
+        meanwhile waits for one panel's drawing at most, and cancels the rest. The frames go to the
+        cache of :meth:`_compose`, so the sign toggle, a slider's next step or another reference finds
+        its frame drawn. Without a running event loop (a script, the tests) nothing is drawn ahead.
         """
         self._generation += 1
         generation = self._generation
@@ -653,7 +772,8 @@ class Explorer:
         self._pending = None
         if loop is None:
             return
-        work = self._preparations()
+        rested = loop.time() + PREPARE_AFTER
+        work = self._preparations(momentum)
 
         def step():
             # a redraw since, or one waiting (on this thread or another), makes this work obsolete
@@ -663,9 +783,11 @@ class Explorer:
                 return
             try:
                 self._pending = None
-                next(work)
-                # a pause between pieces: a control's message needs a few turns of the event loop to arrive
-                self._pending = (loop, loop.call_later(PREPARE_PAUSE, step))
+                piece = next(work)
+                if piece == "rest":  # the views one step away wait until the controls rest
+                    self._pending = (loop, loop.call_at(max(rested, loop.time()), step))
+                else:  # a pause after a drawing: a control's message needs a few turns of the event loop
+                    self._pending = (loop, loop.call_later(PREPARE_PAUSE if piece else 0.005, step))
             except StopIteration:
                 return
             except Exception as exc:  # only a cache: a failure costs speed, and is kept for whoever looks
@@ -673,7 +795,7 @@ class Explorer:
             finally:
                 self._lock.release()
 
-        self._pending = (loop, loop.call_later(PREPARE_AFTER, step))
+        self._pending = (loop, loop.call_later(0.005, step) if momentum is not None else loop.call_at(rested, step))
 
     async def drawn_ahead(self, timeout: float = 30.0):
         """Wait, in the running event loop, until the drawing ahead after the last change has finished.
@@ -686,8 +808,10 @@ class Explorer:
                 raise TimeoutError(f"the explorer was still drawing ahead after {timeout:g} s")
             await asyncio.sleep(0.01)
 
-    def _preparations(self):
-        """Draw the missing frame tiles of each view of :meth:`_neighbours`, yielding after each piece of work.
+    def _preparations(self, momentum=None):
+        """Draw the missing frame tiles of ``momentum`` (settings, or ``None``), then ``"rest"``, then those
+        of each view of :meth:`_neighbours`; yield after each piece of work (``True`` when it drew a frame,
+        ``False`` when the view needed none).
 
         The tiles of the views on display and of the views prepared are kept as the most recently used
         ones, at most :data:`FRAME_TILES` in all (the likeliest views first), so a rest never evicts what
@@ -696,7 +820,10 @@ class Explorer:
         panels = range(len(self._panels))
         shown_keys = [self._frame_key(i) for i in panels]
         kept = set(shown_keys)
-        for params in self._neighbours():
+        for params in itertools.chain([momentum] if momentum is not None else [], ["rest"], self._neighbours()):
+            if params == "rest":
+                yield "rest"
+                continue
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", MRACWarning)
@@ -721,7 +848,7 @@ class Explorer:
                 for key in keys + shown_keys:  # the shown view stays the most recent
                     if key in self._tiles:
                         self._tiles.move_to_end(key)
-                yield
+                yield bool(missing)
                 if len(missing) <= 1:
                     break
 

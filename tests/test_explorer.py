@@ -14,7 +14,12 @@ from PIL import Image
 
 import mrac_lesson
 from mrac_lesson import LESSON_EXAMPLE, MRACInputError
-from mrac_lesson.explorer import BP_VALUES, FRAME_TILES, PREPARE_AFTER, Explorer, _envelope, png_bytes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+import mrac_lesson.explorer as explorer_module
+from mrac_lesson.explorer import (BP_VALUES, FRAME_TILES, PREPARE_AFTER, Explorer, _envelope, _sticky_ylim, _tick_step,
+                                  png_bytes)
 from conftest import LESSON_FINAL_ERROR_NORM, WRONG_SIGN_SAMPLES, WRONG_SIGN_T_STOP
 
 CONTROLS = ("gamma_0", "gamma_1", "gamma_2", "gamma_scale", "b_p", "sign_b", "reference", "ref_amplitude",
@@ -256,6 +261,78 @@ def test_frames_are_drawn_ahead_while_the_controls_rest():
     asyncio.run(session())
 
 
+def test_a_drag_finds_its_next_frame_drawn(monkeypatch):
+    # only the drag's own next step is drawn ahead here: the views one step away wait for a rest of 60 s
+    monkeypatch.setattr(explorer_module, "PREPARE_AFTER", 60.0)
+
+    async def session():
+        ex = Explorer(t_final=19.0)
+        ex.controls["t_final"].value = 20.0  # the time axis stays 0-20 s; one more step (21 s) makes it 0-30 s
+        nxt = ex._momentum({"owner": ex.controls["t_final"], "old": 19.0, "new": 20.0})
+        assert nxt == ex._parameters_of(dict(ex._current_values(), t_final=21.0)), \
+            "a slider moved from 19 to 20 should be expected at 21 next"
+        for _ in range(300):  # until the drag's next frames are drawn (a few tenths of a second)
+            await asyncio.sleep(0.01)
+            if ex._pending is None or ex._pending[1].when() > asyncio.get_running_loop().time() + 30:
+                break
+        assert ex.frames_prepared >= 4 and ex.preparation_error is None, \
+            "the next step's four panel frames (a new time axis) should have been drawn ahead"
+        drawn = ex.frames_drawn
+        ex.controls["t_final"].value = 21.0
+        assert ex.frames_drawn == drawn, "the drag's next step should find every frame drawn"
+        assert ex.figure.axes[0].get_xlim() == (0.0, 30.0)
+        assert ex.image.value == fresh_rendering(ex), "the frames drawn ahead should be the frames drawn anew"
+        # the toggle and the reset have no direction to go on in
+        assert ex._momentum({"owner": ex.controls["sign_b"], "old": 1.0, "new": -1.0}) is None
+        assert ex._momentum(None) is None
+        # at the end of its range a slider has no next step
+        top = ex.controls["t_final"].max
+        assert ex._momentum({"owner": ex.controls["t_final"], "old": top - 1.0, "new": top}) is None
+
+    asyncio.run(session())
+
+
+def test_the_views_one_step_away_cover_every_enabled_control(explorer):
+    explorer.reset()
+    here = explorer.parameters()
+    views = list(explorer._neighbours())
+    changed = [tuple(sorted(k for k in view if view[k] != here[k])) for view in views]
+    assert changed[0] == ("sign_b",), "the other sign should be prepared first"
+    assert changed[-2:] == [("reference",), ("reference",)], "the other kinds of command should come last"
+    for name in ("t_final", "ref_amplitude", "b_p"):
+        assert changed.count((name,)) == 2, f"{name} one step down and one step up should be prepared"
+    # a Gamma slider changes one entry of Gamma, the Gamma scale all three
+    gamma_views = [view["Gamma"] for view, keys in zip(views, changed) if keys == ("Gamma",)]
+    assert len(gamma_views) == 2 * 4, "each of the three Gamma sliders and the scale, one step either way"
+    assert ("ref_frequency",) not in changed, "the frequency slider is disabled for a step: nothing to prepare"
+
+
+def test_new_y_limits_are_whole_tick_spacings():
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    _sticky_ylim(ax, -0.43, 1.19, fresh=True)
+    lo, hi = ax.get_ylim()
+    step = _tick_step((hi - lo) / 4)
+    assert lo <= -0.43 and hi >= 1.19, "the limits should hold the data"
+    assert np.isclose(lo / step, round(lo / step)) and np.isclose(hi / step, round(hi / step)), \
+        f"limits {lo, hi} should be whole multiples of a tick spacing"
+    _sticky_ylim(ax, -0.4, 1.1)
+    assert ax.get_ylim() == (lo, hi), "limits the data still fill well should stay"
+    _sticky_ylim(ax, -0.4, 2.0)
+    lo, hi = ax.get_ylim()
+    assert hi >= 2.0 + 0.25 * 2.4 and -1.0 <= lo <= -0.4, \
+        f"data leaving at the top should get a quarter of their span as headroom there, got {lo, hi}"
+    _sticky_ylim(ax, -0.01, 0.05)
+    assert ax.get_ylim()[1] - ax.get_ylim()[0] < 0.2, "data filling under 30 % of the limits should get new ones"
+    # data on one side of zero: a fifth of a spacing beyond it; nearby runs share their limits
+    limits = set()
+    for top in np.linspace(1.5, 1.7, 9):
+        _sticky_ylim(ax, 0.0, top, fresh=True)
+        limits.add(ax.get_ylim())
+    assert limits == {(-0.1, 2.0)}, f"runs peaking at 1.5-1.7 should all get the limits (-0.1, 2.0), got {limits}"
+
+
 def test_two_threads_never_draw_the_figure_at_once(explorer):
     # a kernel may deliver the widgets' messages on another thread than the cells' (JupyterLab's subshells)
     explorer.reset()
@@ -283,11 +360,11 @@ def test_two_threads_never_draw_the_figure_at_once(explorer):
 def test_the_png_holds_the_canvas_pixels(explorer):
     explorer.reset()
     canvas = np.asarray(explorer.figure.canvas.buffer_rgba())
-    assert (canvas[:, :, 3] == 255).all(), "the figure should be opaque (its PNG leaves the alpha out)"
+    assert (canvas[:, :, 3] == 255).all(), "the figure should be opaque"
     decoded = np.asarray(Image.open(io.BytesIO(explorer.image.value)))
-    assert decoded.shape == canvas.shape[:2] + (3,) and np.array_equal(decoded, canvas[:, :, :3])
+    assert decoded.shape == canvas.shape and np.array_equal(decoded, canvas), "the PNG should hold the canvas"
     noise = np.random.default_rng(3).integers(0, 256, (7, 5, 4), dtype=np.uint8)
-    assert np.array_equal(np.asarray(Image.open(io.BytesIO(png_bytes(noise)))), noise[:, :, :3])
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(png_bytes(noise)))), noise), "the PNG should hold any RGBA"
 
 
 @pytest.mark.parametrize("size", [1600, 1601, 8856, 8857, 10001, 12000, 30001])
