@@ -664,10 +664,36 @@ class Explorer:
             (ax_mixed, np.append(res.mixed_term[:n], [-1e-3, 1e-3])),
             (ax_u, res.u[:n]),
         ]
+        ranges = {}
         for ax, values in spans:
-            _sticky_ylim(ax, float(np.nanmin(values)), float(np.nanmax(values)), fresh=ax in fresh)
+            ranges[ax] = (float(np.nanmin(values)), float(np.nanmax(values)))
+            _sticky_ylim(ax, *ranges[ax], fresh=ax in fresh)
             if ax.get_xlim() != (0.0, x_end):
                 ax.set_xlim(0.0, x_end)
+        if diverged:
+            self._reuse_symlog_frames(ranges)
+
+    def _reuse_symlog_frames(self, ranges):
+        """Give each symmetric-log panel the limits of a frame in the cache, when one fits the data as well.
+
+        The runs of nearby settings diverge to quite different sizes, so their decades differ; a cached
+        frame (same time axis) whose limits hold the data ``ranges`` (``{axes: (lo, hi)}``) and whose every
+        end is within a factor of ten of the one :func:`_sticky_ylim` chose shows them as well, and costs
+        nothing to draw. The most recently used such frame wins.
+        """
+        def near(have, want, data):
+            (a, b), (c, d), (lo, hi) = have, want, data
+            return a <= lo and hi <= b and abs(a) <= 10 * abs(c) and abs(b) <= 10 * abs(d)
+
+        for index, group in enumerate(self._panels):
+            want = [ax.get_ylim() for ax in group]
+            xlim = group[0].get_xlim()
+            for key in reversed(self._tiles):
+                if key[:3] == (index, "symlog", xlim) and key[3:] != tuple(want) and all(
+                        near(have, w, ranges[ax]) for have, w, ax in zip(key[3:], want, group)):
+                    for ax, ylim in zip(group, key[3:]):
+                        ax.set_ylim(ylim)
+                    break
 
     def _view(self):
         """The current frame of every panel: scale and limits (restored by :meth:`_restore_view`)."""
@@ -725,6 +751,17 @@ class Explorer:
 
     def _draw_tiles(self, missing):
         """Draw the frames of the panels ``missing`` ((index, key) pairs) into their cells and keep them."""
+        for index, key in missing:
+            self._keep_tile(key, self._draw_cell(index, self._panels[index]))
+
+    def _keep_tile(self, key, tile):
+        self._tiles[key] = tile
+        while len(self._tiles) > FRAME_TILES:
+            self._tiles.popitem(last=False)
+
+    def _draw_cell(self, index, axes, start=None):
+        """Draw ``axes`` of panel ``index`` (lines and legends hidden) into its cell, over ``start`` (a bitmap
+        of the cell; by default its background with the legend), and return the cell's bitmap."""
         canvas = self.figure.canvas
         renderer = canvas.get_renderer()
         hidden = [a for _, artists in self._moving_artists() for a in artists if a.get_visible()]
@@ -732,13 +769,10 @@ class Explorer:
         for artist in hidden:
             artist.set_visible(False)
         try:
-            for index, key in missing:
-                canvas.restore_region(self._cell_backgrounds[index])
-                for ax in self._panels[index]:
-                    ax.draw(renderer)
-                self._tiles[key] = canvas.copy_from_bbox(self._cells[index])
-                while len(self._tiles) > FRAME_TILES:
-                    self._tiles.popitem(last=False)
+            canvas.restore_region(self._cell_backgrounds[index] if start is None else start)
+            for ax in axes:
+                ax.draw(renderer)
+            return canvas.copy_from_bbox(self._cells[index])
         finally:
             for artist in hidden:
                 artist.set_visible(True)
@@ -840,10 +874,22 @@ class Explorer:
                         return
                     missing = [(i, key) for i, key in zip(panels, keys) if key not in self._tiles]
                     if missing:
-                        self._draw_tiles(missing[:1])
-                        self.frames_prepared += 1
+                        index, key = missing[0]
+                        group = self._panels[index]
+                        partial = self._draw_cell(index, group[:1])
                 finally:
                     self._restore_view(shown)
+                if missing:  # a panel of two axes (V and the mixed term) is two pieces of work
+                    for ax in group[1:]:
+                        yield True
+                        shown = self._view()
+                        try:
+                            self._set_view(run)
+                            partial = self._draw_cell(index, [ax], partial)
+                        finally:
+                            self._restore_view(shown)
+                    self._keep_tile(key, partial)
+                    self.frames_prepared += 1
                 kept.update(keys)
                 for key in keys + shown_keys:  # the shown view stays the most recent
                     if key in self._tiles:

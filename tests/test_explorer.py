@@ -307,6 +307,27 @@ def test_the_views_one_step_away_cover_every_enabled_control(explorer):
     assert ("ref_frequency",) not in changed, "the frequency slider is disabled for a step: nothing to prepare"
 
 
+def test_diverged_runs_of_nearby_settings_share_frames(monkeypatch):
+    def walk(explorer):
+        explorer.controls["sign_b"].value = -1.0
+        drawn = explorer.frames_drawn
+        for b_p in (2.1, 2.2, 2.3, 2.4, 2.5, 2.6, 2.7, 2.8):
+            explorer.controls["b_p"].value = b_p
+            res = explorer.result
+            assert res.diverged, f"b_p = {b_p} with the wrong sign should diverge"
+            n = res.t.size - 1  # the sample past the bound may leave the panel
+            for ax, values in [(explorer._axes[0], res.x[:n]), (explorer._axes[1], res.theta[:n]),
+                               (explorer._axes[2], res.V[:n]), (explorer._axes[4], res.u[:n])]:
+                lo, hi = ax.get_ylim()
+                assert lo <= values.min() and values.max() <= hi, f"b_p = {b_p}: {ax.get_ylabel()} leaves its limits"
+        return explorer.frames_drawn - drawn
+
+    shared = walk(Explorer())
+    monkeypatch.setattr(Explorer, "_reuse_symlog_frames", lambda self, ranges: None)
+    alone = walk(Explorer())
+    assert shared < alone, f"frames in the cache should be reused: {shared} drawn with reuse, {alone} without"
+
+
 def test_new_y_limits_are_whole_tick_spacings():
     fig = Figure()
     FigureCanvasAgg(fig)
