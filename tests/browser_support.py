@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pytest
 
+from mrac_lesson.export import atomic_output
+
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 EXPLORER = next(iter(sorted(NOTEBOOK_DIR.glob("*explorer*.ipynb"))), None)
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -129,6 +131,13 @@ def shoot(locator, name):
 
 WATCH_FIGURE = """el => {
     window.__mracChanged = null;
+    window.__mracInput = null;
+    if (!window.__mracInputWatched) {  // the first key press or pointer press after each arming, as the page saw it
+        const seen = e => { if (window.__mracInput === null) { window.__mracInput = e.timeStamp; } };
+        document.addEventListener("keydown", seen, true);
+        document.addEventListener("pointerdown", seen, true);
+        window.__mracInputWatched = true;
+    }
     if (el.__mracObserver) { el.__mracObserver.disconnect(); }
     el.__mracObserver = new MutationObserver(() => { window.__mracChanged = performance.now(); });
     el.__mracObserver.observe(el, {attributes: true, attributeFilter: ["src"]});
@@ -136,7 +145,12 @@ WATCH_FIGURE = """el => {
 
 
 def timed_change(page, figure, act, what, latencies):
-    """Do ``act`` (a key press or click) and measure, in the page, the time until the figure's image changed."""
+    """Do ``act`` (a key press or click) and measure, in the page, the time until the figure's image changed.
+
+    Two times are kept: from the page's ``keydown``/``pointerdown`` event (the press itself, as a reader's
+    would be) and from just before the test's call (which adds Playwright's delivery of the press: for a click,
+    its checks that the button is visible and still, some tens of milliseconds).
+    """
     figure.evaluate(WATCH_FIGURE)
     start = page.evaluate("() => performance.now()")
     act()
@@ -148,7 +162,10 @@ def timed_change(page, figure, act, what, latencies):
         page.screenshot(path=str(folder / "no_new_figure.png"), full_page=True)
         raise AssertionError(f"the figure did not change within 30 s of: {what}; the page is in "
                              f"{folder / 'no_new_figure.png'}") from exc
-    latencies.append((what, page.evaluate("() => window.__mracChanged") - start))
+    changed, pressed = page.evaluate("() => [window.__mracChanged, window.__mracInput]")
+    assert pressed is not None and start <= pressed <= changed, \
+        f"{what}: the page should have seen the press before the new figure (press {pressed}, figure {changed})"
+    latencies.append((what, changed - pressed, changed - start))
 
 
 def move_sliders_and_flip_sign(page, app, figure, status, sliders, latencies):
@@ -182,9 +199,8 @@ def move_sliders_and_flip_sign(page, app, figure, status, sliders, latencies):
 
 
 def report_latencies(request, latencies, title: str, tsv_name: str):
-    """Print (control, milliseconds) after the test and, with ``MRAC_SCREENSHOT_DIR``, write them as a TSV.
-
-    Speed is reported, never asserted.
+    """Print (control, ms from the press, ms from the test's call) after the test and, with
+    ``MRAC_SCREENSHOT_DIR``, write them as a TSV. Speed is reported, never asserted.
     """
     reporter = request.config.pluginmanager.getplugin("terminalreporter")
     capture = request.config.pluginmanager.getplugin("capturemanager")
@@ -193,12 +209,15 @@ def report_latencies(request, latencies, title: str, tsv_name: str):
         with capture.global_and_fixture_disabled() if capture is not None else contextlib.nullcontext():
             reporter.write_line("")
             reporter.write_line(title)
-            for what, ms in latencies:
-                reporter.write_line(f"  {what:<28} {ms:7.0f} ms")
-            worst = max(ms for _, ms in latencies)
-            reporter.write_line(f"  {'slowest':<28} {worst:7.0f} ms")
+            reporter.write_line(f"  {'':<28} {'from the press':>15} {'from the call':>14}")
+            for what, pressed, called in latencies:
+                reporter.write_line(f"  {what:<28} {pressed:12.0f} ms {called:11.0f} ms")
+            reporter.write_line(f"  {'slowest':<28} {max(r[1] for r in latencies):12.0f} ms "
+                                f"{max(r[2] for r in latencies):11.0f} ms")
     folder = os.environ.get("MRAC_SCREENSHOT_DIR")
     if folder and latencies:
-        lines = [f"{what}\t{ms:.0f}" for what, ms in latencies]
+        lines = [f"{what}\t{pressed:.0f}\t{called:.0f}" for what, pressed, called in latencies]
         Path(folder).mkdir(parents=True, exist_ok=True)
-        (Path(folder) / tsv_name).write_text("control\tms\n" + "\n".join(lines) + "\n")
+        with atomic_output(Path(folder) / tsv_name) as out:  # whole or not at all
+            out.write("control\tms from the press\tms from the call\n" + "\n".join(lines) + "\n")
+

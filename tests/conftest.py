@@ -74,3 +74,15 @@ def finite_difference_V_dot(t, V, V_dot, safety=4.0):
     magnitude = np.maximum.reduce([np.abs(V[k:V.size - 4 + k]) for k in range(5)])
     tolerance = safety * (h ** 2 / 6.0 * local + 16.0 * np.finfo(float).eps * magnitude / h)
     return np.abs(fd - V_dot[2:-2]), tolerance
+
+
+@pytest.fixture(scope="module")
+def latency_report(request):
+    """The browser tests' latencies: (control, ms from the press, ms from the test's call), printed after the
+    module's test (``browser_support.report_latencies``); the module names the table's title and its TSV file
+    (``LATENCY_TITLE``, ``LATENCY_TSV``). Speed is reported, never asserted."""
+    from browser_support import report_latencies
+
+    latencies = []
+    yield latencies
+    report_latencies(request, latencies, request.module.LATENCY_TITLE, request.module.LATENCY_TSV)

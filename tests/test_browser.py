@@ -17,9 +17,12 @@ import sys
 import pytest
 
 from browser_support import (EXPLORER, free_port, local_browser, move_sliders_and_flip_sign, private_jupyter_env,
-                             report_latencies, require_browser, shoot, start_server, stop_server)
+                             require_browser, shoot, start_server, stop_server)
 
 sync_api = require_browser()
+
+LATENCY_TITLE = "explorer in the browser: key press (or click) to new figure"
+LATENCY_TSV = "explorer_latency.tsv"
 
 
 @pytest.fixture(scope="module")
@@ -62,15 +65,6 @@ def run_all_cells(page):
     sync_api.expect(page.locator(".jp-StatusBar-Item", has_text="Idle").first).to_be_visible(timeout=90_000)
     page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
     page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
-
-
-@pytest.fixture(scope="module")
-def latency_report(request):
-    """Collects (control, milliseconds) and prints them after the test: speed is reported, not asserted."""
-    latencies = []
-    yield latencies
-    report_latencies(request, latencies, "explorer in the browser: key press (or click) to new figure",
-                     "explorer_latency.tsv")
 
 
 def test_explorer_in_jupyterlab(page, tmp_path, latency_report):

@@ -23,9 +23,12 @@ import sys
 import pytest
 
 from browser_support import (EXPLORER, NOTEBOOK_DIR, free_port, local_browser, move_sliders_and_flip_sign,
-                             private_jupyter_env, report_latencies, require_browser, shoot, start_server, stop_server)
+                             private_jupyter_env, require_browser, shoot, start_server, stop_server)
 
 sync_api = require_browser()
+
+LATENCY_TITLE = "explorer as an app (Voila): key press (or click) to new figure"
+LATENCY_TSV = "app_latency.tsv"
 pytest.importorskip("voila", reason="voila is not installed (the suite extra installs it)")
 
 VOILA_CONFIG = NOTEBOOK_DIR / "voila.json"
@@ -66,14 +69,6 @@ def app_page(voila_app):
         pg.set_default_timeout(60_000)
         pg.goto(f"{base}/", timeout=180_000)
         yield dict(page=pg, outside=outside, sockets=sockets)
-
-
-@pytest.fixture(scope="module")
-def latency_report(request):
-    latencies = []
-    yield latencies
-    report_latencies(request, latencies, "explorer as an app (Voila): key press (or click) to new figure",
-                     "app_latency.tsv")
 
 
 def test_explorer_as_an_app_page_offline(app_page, voila_app, tmp_path, latency_report):
