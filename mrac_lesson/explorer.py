@@ -432,17 +432,17 @@ class Explorer:
         for ax in self._axes:
             _set_scale(ax, "linear")  # the explorer's ticks from the start, as after a return from symlog
             ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+        # The frame (axes, ticks, labels) is kept as one bitmap per panel (a cell of the grid) for each set
+        # of axis limits met, most recent last; a panel's legend never changes and is drawn once.
+        self._panels = ((ax_track,), (ax_theta,), (ax_mixed, ax_V), (ax_u,))
+        self._tiles = collections.OrderedDict()
         self._set_view(first, fresh=True)
         _fix_axis_labels(fig, self._axes)
         self.figure = fig
         self._lines = lines
-        # The frame (axes, ticks, labels) is kept as one bitmap per panel (a cell of the grid) for each set
-        # of axis limits met, most recent last; a panel's legend never changes and is drawn once.
-        self._panels = ((ax_track,), (ax_theta,), (ax_mixed, ax_V), (ax_u,))
         cells = _grid_cells(fig, [group[-1] for group in self._panels])
         self._cells = [Bbox.from_extents(*cells[group[-1]]) for group in self._panels]
         self._legends = [group[-1].get_legend() for group in self._panels]
-        self._tiles = collections.OrderedDict()
         renderer = fig.canvas.get_renderer()
         fig.patch.draw(renderer)
         for legend in self._legends:

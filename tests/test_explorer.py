@@ -328,6 +328,15 @@ def test_diverged_runs_of_nearby_settings_share_frames(monkeypatch):
     assert shared < alone, f"frames in the cache should be reused: {shared} drawn with reuse, {alone} without"
 
 
+def test_an_explorer_may_open_on_a_diverging_loop():
+    explorer = Explorer(sign_b=-1.0)
+    assert explorer.last_error is None and explorer.result.diverged, explorer.status_line
+    assert "diverged at t =" in explorer.status_line, explorer.status_line
+    assert all(ax.get_yscale() == "symlog" for ax in explorer._axes), "a diverged run is shown on symlog axes"
+    explorer.controls["sign_b"].value = 1.0
+    assert explorer.result.success and explorer.last_error is None, explorer.status_line
+
+
 def test_new_y_limits_are_whole_tick_spacings():
     fig = Figure()
     FigureCanvasAgg(fig)
