@@ -66,9 +66,9 @@ NEIGHBOUR_ORDER = ("t_final", "ref_amplitude")
 #: Frames kept, one bitmap per panel and set of axis limits (about 0.4 MB each at the default size).
 FRAME_TILES = 48
 #: Seconds the controls must rest before the frames of the neighbouring views are drawn ahead.
-PREPARE_AFTER = 0.25
+PREPARE_AFTER = 0.15
 #: Seconds between two pieces of that work (each draws one panel's frame, a few tens of milliseconds).
-PREPARE_PAUSE = 0.04
+PREPARE_PAUSE = 0.02
 
 
 def _envelope(t, y, max_points: int = 1600):
