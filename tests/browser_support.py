@@ -132,10 +132,9 @@ def shoot(locator, name):
 WATCH_FIGURE = """el => {
     window.__mracChanged = null;
     window.__mracInput = null;
-    if (!window.__mracInputWatched) {  // the first key press or pointer press after each arming, as the page saw it
+    if (!window.__mracInputWatched) {  // the first press (or a dropdown's choice) after each arming, as the page saw it
         const seen = e => { if (window.__mracInput === null) { window.__mracInput = e.timeStamp; } };
-        document.addEventListener("keydown", seen, true);
-        document.addEventListener("pointerdown", seen, true);
+        for (const kind of ["keydown", "pointerdown", "input"]) { document.addEventListener(kind, seen, true); }
         window.__mracInputWatched = true;
     }
     if (el.__mracObserver) { el.__mracObserver.disconnect(); }
@@ -148,7 +147,7 @@ def timed_change(page, figure, act, what, latencies):
     """Do ``act`` (a key press or click) and measure, in the page, the time until the figure's image changed.
 
     Two times are kept: from the page's ``keydown``/``pointerdown`` event (the press itself, as a reader's
-    would be) and from just before the test's call (which adds Playwright's delivery of the press: for a click,
+    would be; ``input`` for a dropdown's choice) and from just before the test's call (which adds Playwright's delivery of the press: for a click,
     its checks that the button is visible and still, some tens of milliseconds).
     """
     figure.evaluate(WATCH_FIGURE)
@@ -196,6 +195,29 @@ def move_sliders_and_flip_sign(page, app, figure, status, sliders, latencies):
     new_png = figure.screenshot()
     assert new_png != png, "the figure did not change after the s_b flip"
     return new_png
+
+
+def reset_and_other_commands(page, app, figure, status, latencies):
+    """The reset button, each other kind of command from the dropdown, and a step of the frequency slider
+    (enabled for those kinds), after a short rest each: each change must change the figure, be timed into
+    ``latencies`` and leave no internal error; the reset must bring back the lesson's example."""
+    from playwright import sync_api
+
+    page.wait_for_timeout(300)
+    timed_change(page, figure, lambda: app.locator(".mrac-reset").first.click(), "reset button", latencies)
+    sync_api.expect(status).to_contain_text("3.254e-06", timeout=30_000)
+    select = app.locator(".mrac-reference select").first
+    kinds = [kind for kind in select.locator("option").all_inner_texts() if kind != "step"]
+    assert kinds, "the command dropdown should offer kinds other than the step"
+    for kind in kinds:
+        page.wait_for_timeout(300)
+        timed_change(page, figure, lambda: select.select_option(kind), f"command: {kind}", latencies)
+        assert "Internal error" not in status.inner_text()
+    page.wait_for_timeout(300)
+    handle = app.locator(".mrac-ref-frequency .noUi-handle").first
+    handle.focus()
+    timed_change(page, figure, lambda: handle.press("ArrowLeft"), "frequency slider, step 1", latencies)
+    assert "Internal error" not in status.inner_text()
 
 
 def report_latencies(request, latencies, title: str, tsv_name: str):

@@ -17,7 +17,7 @@ import sys
 import pytest
 
 from browser_support import (EXPLORER, free_port, local_browser, move_sliders_and_flip_sign, private_jupyter_env,
-                             require_browser, shoot, start_server, stop_server)
+                             require_browser, reset_and_other_commands, shoot, start_server, stop_server)
 
 sync_api = require_browser()
 
@@ -91,3 +91,4 @@ def test_explorer_in_jupyterlab(page, tmp_path, latency_report):
                 ("amplitude slider", ".mrac-ref-amplitude"), ("t_final slider", ".mrac-t-final")]
     move_sliders_and_flip_sign(page, app, figure, status, sliders, latency_report)
     shoot(app, "explorer_wrong_sign.png")
+    reset_and_other_commands(page, app, figure, status, latency_report)

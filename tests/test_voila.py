@@ -9,8 +9,9 @@ allows only the local server, so the browser never sends those requests (the
 widgets' own icon font is bundled and served locally). The test serves a copy of
 the notebook with that ``voila.json``, records and aborts every request that is
 not for the local server, asserts that there was none, waits for the widgets,
-moves the Gamma, b_p and amplitude sliders, flips s_b and checks each change in
-the figure, with the latency reported (and, with ``MRAC_SCREENSHOT_DIR``, written
+moves the Gamma, b_p and amplitude sliders, flips s_b, resets, picks each other
+command and steps the frequency, and checks each change in the figure, with the
+latency reported (and, with ``MRAC_SCREENSHOT_DIR``, written
 to ``app_latency.tsv`` beside the screenshot ``explorer_app.png``).
 """
 
@@ -23,7 +24,8 @@ import sys
 import pytest
 
 from browser_support import (EXPLORER, NOTEBOOK_DIR, free_port, local_browser, move_sliders_and_flip_sign,
-                             private_jupyter_env, require_browser, shoot, start_server, stop_server)
+                             private_jupyter_env, require_browser, reset_and_other_commands, shoot, start_server,
+                             stop_server)
 
 sync_api = require_browser()
 
@@ -98,6 +100,7 @@ def test_explorer_as_an_app_page_offline(app_page, voila_app, tmp_path, latency_
     controls = [("Gamma x1 slider", ".mrac-gamma-0"), ("Gamma scale", ".mrac-gamma-scale"),
                 ("b_p slider", ".mrac-b-p"), ("amplitude slider", ".mrac-ref-amplitude")]
     move_sliders_and_flip_sign(page, app, figure, status, controls, latency_report)
+    reset_and_other_commands(page, app, figure, status, latency_report)
 
     refused = page.evaluate("() => window.__mracRefused")
     print(f"\nrefused by the page's Content-Security-Policy (never requested): {refused}")
