@@ -100,10 +100,19 @@ def _decade_above(value: float) -> float:
 TICK_STEPS = (1.0, 2.0, 2.5, 5.0, 10.0)
 
 
+#: Ends of the time axis, times a power of ten (see :func:`_nice_ceiling`).
+TIME_ENDS = (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+def _round_up(value: float, mantissas) -> float:
+    """The smallest of ``mantissas`` (increasing, ending at 10) times a power of ten that is >= ``value > 0``."""
+    power = 10.0 ** np.floor(np.log10(value))
+    return float(next(m for m in mantissas if m * power >= value * (1 - 1e-12)) * power)
+
+
 def _tick_step(value: float) -> float:
     """The smallest of 1, 2, 2.5, 5 times a power of ten that is >= ``value`` (a tick spacing), for ``value > 0``."""
-    power = 10.0 ** np.floor(np.log10(value))
-    return float(next(m for m in TICK_STEPS if m * power >= value * (1 - 1e-12)) * power)
+    return _round_up(value, TICK_STEPS)
 
 
 def _sticky_ylim(ax, lo: float, hi: float, fresh: bool = False):
@@ -145,13 +154,7 @@ def _nice_ceiling(value: float) -> float:
 
     Dragging the horizon slider then changes the time axis only now and then, not at every step.
     """
-    if not value > 0:
-        return 1.0
-    power = 10.0 ** np.floor(np.log10(value))
-    for mantissa in (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0):
-        if mantissa * power >= value * (1 - 1e-12):
-            return float(mantissa * power)
-    return float(10.0 * power)  # pragma: no cover
+    return _round_up(value, TIME_ENDS) if value > 0 else 1.0
 
 
 def _set_scale(ax, scale: str):
@@ -167,6 +170,28 @@ def _set_scale(ax, scale: str):
         ax.yaxis.set_major_locator(MaxNLocator(nbins=5, steps=TICK_STEPS))
 
 
+def _slider_scale(control):
+    """A slider's own even scale: ``(position of a value, value at a position, lowest and highest position, step)``.
+
+    An option's index on a ``SelectionSlider``, the exponent on a ``FloatLogSlider``, the value itself on a
+    ``FloatSlider``; one step of the slider is ``step`` along it.
+    """
+    if isinstance(control, widgets.SelectionSlider):
+        options = list(control.options)
+        return options.index, lambda p: options[int(round(p))], 0, len(options) - 1, 1
+    if isinstance(control, widgets.FloatLogSlider):
+        base = control.base
+        return (lambda v: np.log10(v) / np.log10(base)), (lambda p: float(base ** p)), control.min, control.max, \
+            control.step
+    return float, float, control.min, control.max, control.step
+
+
+def _at(control, position):
+    """The value of ``control`` at ``position`` on its scale (:func:`_slider_scale`), ``None`` outside its range."""
+    _, value_at, lo, hi, _ = _slider_scale(control)
+    return value_at(position) if lo - 1e-9 <= position <= hi + 1e-9 else None
+
+
 def _one_step_away(control):
     """The values of a slider one step below and above its value, within its range.
 
@@ -175,15 +200,9 @@ def _one_step_away(control):
     """
     if isinstance(control, widgets.Dropdown):
         return [value for value in control.options if value != control.value]
-    if isinstance(control, widgets.SelectionSlider):
-        i = list(control.options).index(control.value)
-        return [control.options[j] for j in (i - 1, i + 1) if 0 <= j < len(control.options)]
-    if isinstance(control, widgets.FloatLogSlider):
-        exponent = np.log10(control.value)
-        return [float(control.base ** e) for e in (exponent - control.step, exponent + control.step)
-                if control.min - 1e-9 <= e <= control.max + 1e-9]
-    return [float(v) for v in (control.value - control.step, control.value + control.step)
-            if control.min - 1e-9 <= v <= control.max + 1e-9]
+    position, _, _, _, step = _slider_scale(control)
+    here = position(control.value)
+    return [value for value in (_at(control, here - step), _at(control, here + step)) if value is not None]
 
 
 def _plain_symlog_label(value, _position=None) -> str:
@@ -495,8 +514,9 @@ class Explorer:
     def _momentum(self, change):
         """The settings one more step on from ``change`` (a slider's move), where a drag goes next; else ``None``.
 
-        A slider moved from ``old`` to ``new`` goes on to ``new + (new - old)`` (times ``new / old`` on a
-        log slider, the next option of a selection slider), if that is within its range.
+        A slider moved from ``old`` to ``new`` goes on as far again along its own scale (:func:`_slider_scale`:
+        ``new + (new - old)``, the same factor on a log slider, the next option of a selection slider), if that
+        is within its range.
         """
         if change is None:
             return None
@@ -504,21 +524,11 @@ class Explorer:
         name = next((key for key, value in self.controls.items() if value is control), None)
         if name is None or control.disabled or old == new:
             return None
-        if isinstance(control, widgets.SelectionSlider):
-            options = list(control.options)
-            index = 2 * options.index(new) - options.index(old)
-            if not 0 <= index < len(options):
-                return None
-            value = options[index]
-        elif isinstance(control, widgets.FloatLogSlider):
-            value = float(new * (new / old))
-            if not control.min - 1e-9 <= np.log10(value) / np.log10(control.base) <= control.max + 1e-9:
-                return None
-        elif isinstance(control, widgets.FloatSlider):
-            value = float(new + (new - old))
-            if not control.min - 1e-9 <= value <= control.max + 1e-9:
-                return None
-        else:  # the sign toggle, the kind of command: no direction to go on in
+        if not isinstance(control, (widgets.SelectionSlider, widgets.FloatLogSlider, widgets.FloatSlider)):
+            return None  # the sign toggle, the kind of command: no direction to go on in
+        position = _slider_scale(control)[0]
+        value = _at(control, 2 * position(new) - position(old))
+        if value is None:
             return None
         return self._parameters_of(dict(self._current_values(), **{name: value}))
 
@@ -562,7 +572,7 @@ class Explorer:
         with self._lock:
             self._update_waiting = False
             self._update()
-            self._prepare_while_idle(self._momentum(change))
+            self._prepare_while_idle(change)
 
     def _update(self):
         self.updates += 1
@@ -699,6 +709,16 @@ class Explorer:
         """The current frame of every panel: scale and limits (restored by :meth:`_restore_view`)."""
         return [(ax.get_yscale(), ax.get_xlim(), ax.get_ylim()) for ax in self._axes]
 
+    @contextlib.contextmanager
+    def _showing(self, run):
+        """Inside the block, the axes show the frame of ``run``; after it, the view on display again."""
+        shown = self._view()
+        try:
+            self._set_view(run)
+            yield
+        finally:
+            self._restore_view(shown)
+
     def _restore_view(self, view):
         for ax, (scale, xlim, ylim) in zip(self._axes, view):
             if ax.get_yscale() != scale:
@@ -783,11 +803,11 @@ class Explorer:
         self.image.value = png_bytes(np.asarray(self.figure.canvas.buffer_rgba()))
 
     # drawing ahead -----------------------------------------------------------
-    def _prepare_while_idle(self, momentum=None):
+    def _prepare_while_idle(self, change=None):
         """Draw the frames of the views a reader may ask for next, a panel at a time, between messages.
 
-        Runs from the kernel's event loop (JupyterLab, Voila). ``momentum`` (the settings one more step
-        along a slider's move, see :meth:`_momentum`) is prepared at once: a drag that goes on finds
+        Runs from the kernel's event loop (JupyterLab, Voila). After ``change`` (a slider's move), the
+        settings one more step along it (:meth:`_momentum`) are prepared at once: a drag that goes on finds
         its frame drawn, and one that stops cost nothing visible. The views one control step away
         (:meth:`_neighbours`) follow once the controls have rested :data:`PREPARE_AFTER` seconds,
         one panel's frame at a time with a pause of :data:`PREPARE_PAUSE` after each: a control moved
@@ -807,6 +827,7 @@ class Explorer:
         if loop is None:
             return
         rested = loop.time() + PREPARE_AFTER
+        momentum = self._momentum(change)
         work = self._preparations(momentum)
 
         def step():
@@ -866,9 +887,7 @@ class Explorer:
             except MRACInputError:
                 continue
             while True:
-                shown = self._view()
-                try:
-                    self._set_view(run)
+                with self._showing(run):
                     keys = [self._frame_key(i) for i in panels]
                     if len(kept | set(keys)) > FRAME_TILES:
                         return
@@ -877,17 +896,11 @@ class Explorer:
                         index, key = missing[0]
                         group = self._panels[index]
                         partial = self._draw_cell(index, group[:1])
-                finally:
-                    self._restore_view(shown)
                 if missing:  # a panel of two axes (V and the mixed term) is two pieces of work
                     for ax in group[1:]:
                         yield True
-                        shown = self._view()
-                        try:
-                            self._set_view(run)
+                        with self._showing(run):
                             partial = self._draw_cell(index, [ax], partial)
-                        finally:
-                            self._restore_view(shown)
                     self._keep_tile(key, partial)
                     self.frames_prepared += 1
                 kept.update(keys)
