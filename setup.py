@@ -4,7 +4,7 @@ Everything else (name, version, dependencies, the ``mrac-lesson`` command) is in
 ``pyproject.toml``. The repository keeps the notebooks at ``notebooks/`` (the README,
 the tests and the notebook runner use that path); the wheel installs them inside the
 package as ``mrac_lesson/_notebooks``, so that ``mrac-lesson notebooks DEST`` can copy
-them out of a shared, read-only install (``mrac_lesson/notebook_copies.py``). Which
+them out of a shared, read-only install (``mrac_lesson/classroom/notebook_copies.py``). Which
 files ship is ``SHIPPED_PATTERNS`` in that module, read here without importing the
 package (its dependencies need not be installed at build time). An editable install
 does not need the mapping: the command then copies from the checkout's ``notebooks/``.
@@ -19,8 +19,8 @@ HERE = Path(__file__).resolve().parent
 
 
 def shipped_patterns():
-    """``mrac_lesson.notebook_copies.SHIPPED_PATTERNS``, read from the source."""
-    source = HERE / "mrac_lesson" / "notebook_copies.py"
+    """``mrac_lesson.classroom.notebook_copies.SHIPPED_PATTERNS``, read from the source."""
+    source = HERE / "mrac_lesson" / "classroom" / "notebook_copies.py"
     for node in ast.parse(source.read_text(encoding="utf-8")).body:
         if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "SHIPPED_PATTERNS" for t in node.targets):
             return list(ast.literal_eval(node.value))

@@ -4,7 +4,7 @@ Run from the repository root:
 
     python benchmarks/bench.py
 
-The baseline is :func:`mrac_lesson.plain_loop.plain_mrac_rk4` on the lesson's example: the whole algorithm
+The baseline is :func:`mrac_lesson.environments.plain_loop.plain_mrac_rk4` on the lesson's example: the whole algorithm
 in plain numpy, one right-hand-side call per RK4 stage, a Python loop over the 10,000 steps (the tests
 check that it computes the core's trajectory to 1e-12). Against it, in the same process: the compiled RK4
 loop alone (``dynamics.rk4_run``), a whole ``mrac_lesson.simulate()`` call (settings, design, loop,
@@ -31,9 +31,9 @@ import numpy as np
 
 import mrac_lesson
 from mrac_lesson import LESSON_EXAMPLE
-from mrac_lesson.dynamics import rk4_run
-from mrac_lesson.plain_loop import plain_mrac_rk4
-from mrac_lesson.references import sample_reference
+from mrac_lesson.core.dynamics import rk4_run
+from mrac_lesson.environments.plain_loop import plain_mrac_rk4
+from mrac_lesson.core.references import sample_reference
 
 LESSON_CPP_MS = 0.6  # the lesson's C++ RK4 loop on this kind of machine (its README)
 
@@ -65,7 +65,7 @@ def first_use_seconds(call, cache_dir):
 
 async def sign_toggles():
     """Seconds of sign toggles in a running event loop: after the controls rested, and with the frames wiped."""
-    from mrac_lesson.explorer import Explorer
+    from mrac_lesson.widgets.explorer import Explorer
 
     explorer = Explorer()
     ahead, cold = [], []
@@ -119,7 +119,7 @@ def main():
         sweeps[runs] = median_time(lambda: mrac_lesson.simulate_batch(b_p=b_p, progress=False), repeat)
 
     rows = [
-        ("per-step numpy RK4 of the example (`mrac_lesson.plain_loop.plain_mrac_rk4`)", time_text(t_numpy), "1x"),
+        ("per-step numpy RK4 of the example (`mrac_lesson.environments.plain_loop.plain_mrac_rk4`)", time_text(t_numpy), "1x"),
         (f"compiled RK4 loop alone (`dynamics.rk4_run`, {steps:,} steps)", time_text(t_loop),
          f"{t_numpy / t_loop:.0f}x"),
         ("`mrac_lesson.simulate()`, whole call (settings, design, loop, diagnostics)", time_text(t_sim),
@@ -131,7 +131,7 @@ def main():
     rows.append((f"compiled loop against the lesson's C++ loop ({LESSON_CPP_MS} ms)",
                  f"{t_loop * 1e3 / LESSON_CPP_MS:.1f}x the C++ time", ""))
 
-    from mrac_lesson.explorer import Explorer
+    from mrac_lesson.widgets.explorer import Explorer
 
     # A slider drag, one slider step at a time: Gamma scale from 0.1 to 10, then b_p from 0.5 to 4.
     explorer = Explorer()

@@ -25,13 +25,7 @@ import re
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from .errors import MRACInputError
-from .export import atomic_output
-from .references import REFERENCE_KINDS
-from .simulation import STATUS_DIVERGED, STATUS_SUCCESS, simulate
-from .spec import FIELDS, LESSON_EXAMPLE, SOLVERS
+# The numeric modules are imported by the simulation command only: `notebooks` needs none of them.
 
 __all__ = ["main", "build_parser", "build_notebooks_parser", "EXIT_OK", "EXIT_DIVERGED", "EXIT_BAD_INPUT", "EXIT_UNTRUSTED"]
 
@@ -80,6 +74,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _default_text(name) -> str:
+    import numpy as np
+
+    from .core.spec import LESSON_EXAMPLE
+
     value = getattr(LESSON_EXAMPLE, name)
     if name == "Gamma" and value is None:
         return "diagonal " + " ".join(f"{v:g}" for v in np.diag(LESSON_EXAMPLE.Gamma_matrix))
@@ -98,6 +96,9 @@ def _default_text(name) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser: output options, then one option per :class:`LoopSpec` setting."""
+    from .core.references import REFERENCE_KINDS
+    from .core.spec import FIELDS, SOLVERS
+
     p = _Parser(prog=PROG, description="Simulate sign-corrected MRAC (defaults: the lesson's second-order example).",
                 argument_default=argparse.SUPPRESS, allow_abbrev=False,
                 epilog=f"To copy the notebook suite into a folder of your own: {PROG} notebooks DEST "
@@ -129,7 +130,7 @@ def _square_if_flat(values, n):
     if len(values) == 1:
         return values[0]
     if len(values) == n * n and n > 1:
-        return np.reshape(values, (n, n)).tolist()
+        return [list(values[i * n:(i + 1) * n]) for i in range(n)]
     return values
 
 
@@ -174,7 +175,7 @@ _STATE_TEXT = {"new": "new", "update": "would be updated", "current": "up to dat
 
 
 def _notebooks_main(argv) -> int:
-    from .notebook_copies import CopyRefused, copy_notebooks, notebook_source, plan_copy, shipped_files
+    from .classroom.notebook_copies import CopyRefused, copy_notebooks, notebook_source, plan_copy, shipped_files
 
     args = build_notebooks_parser().parse_args(argv)
     prog = _notebooks_prog()
@@ -216,6 +217,15 @@ def _main(argv) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "notebooks":
         return _notebooks_main(argv[1:])
+    return _simulate_main(argv)
+
+
+def _simulate_main(argv) -> int:
+    from .core.errors import MRACInputError
+    from .core.simulation import STATUS_DIVERGED, STATUS_SUCCESS, simulate
+    from .core.spec import LESSON_EXAMPLE
+    from .files import atomic_output
+
     args = vars(build_parser().parse_args(argv))
     csv_path = Path(args.pop("csv"))
     plots_dir = Path(args.pop("plots"))
@@ -237,7 +247,7 @@ def _main(argv) -> int:
         return _fail(f"cannot write the CSV to '{csv_path}': {exc.strerror or exc}")
     print(f"CSV: {csv_path.resolve()}")
     if not no_plots:
-        from .plotting import lesson_figures
+        from .widgets.plotting import lesson_figures
 
         try:
             plots_dir.mkdir(parents=True, exist_ok=True)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from mrac_lesson.export import atomic_output
+from mrac_lesson.core.export import atomic_output
 
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 EXPLORER = next(iter(sorted(NOTEBOOK_DIR.glob("*explorer*.ipynb"))), None)

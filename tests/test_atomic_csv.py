@@ -1,4 +1,4 @@
-"""CSV (and any other output) is replaced in one step: :func:`mrac_lesson.export.atomic_output`.
+"""CSV (and any other output) is replaced in one step: :func:`mrac_lesson.core.export.atomic_output`.
 
 A failed, interrupted, size-limited or concurrent write never leaves a
 truncated or mixed file, never destroys the previous file, and leaves no
@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from conftest import LESSON_FINAL_ERROR_NORM
-from mrac_lesson.export import atomic_output, csv_columns, result_table, write_csv
+from mrac_lesson.core.export import atomic_output, csv_columns, result_table, write_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADER = "t,x1,x2,xm1,xm2,e1,e2,theta_x1,theta_x2,theta_r,u"
@@ -173,7 +173,7 @@ def _start_child(code: str, *args) -> subprocess.Popen:
 STAND_IN = """
 import sys, types
 import numpy as np
-from mrac_lesson.export import write_csv
+from mrac_lesson.core.export import write_csv
 
 def fake_result(rows, seed, n=2):
     rng = np.random.default_rng(seed)

@@ -1,5 +1,5 @@
-"""The loop wired from blocks with python-control (mrac_lesson/block_diagram.py) and its figure
-(mrac_lesson.diagram.draw_block_wiring): the Lyapunov sign convention, the wiring by signal name, b_p in the plant
+"""The loop wired from blocks with python-control (mrac_lesson/environments/block_diagram.py) and its figure
+(mrac_lesson.widgets.diagram.draw_block_wiring): the Lyapunov sign convention, the wiring by signal name, b_p in the plant
 only, the diagram's right-hand side and its runs against the compiled core."""
 
 import warnings
@@ -12,8 +12,8 @@ from scipy import linalg
 
 import mrac_lesson as ml
 from mrac_lesson import block_diagram as bd
-from mrac_lesson.cross_check import compiled_rhs
-from mrac_lesson.diagram import WIRING_BLOCKS, WIRING_SIGNALS, draw_block_wiring
+from mrac_lesson.environments.cross_check import compiled_rhs
+from mrac_lesson.widgets.diagram import WIRING_BLOCKS, WIRING_SIGNALS, draw_block_wiring
 from conftest import LESSON_FINAL_ERROR_NORM, LESSON_P
 
 A_M = np.array([[0.0, 1.0], [-4.0, -4.0]])

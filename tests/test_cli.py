@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import mrac_lesson
-import mrac_lesson.simulation
+import mrac_lesson.core.simulation
 from mrac_lesson import LESSON_EXAMPLE
 from mrac_lesson.cli import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OK, EXIT_UNTRUSTED, build_parser, main
-from mrac_lesson.spec import FIELDS
+from mrac_lesson.core.spec import FIELDS
 from conftest import (LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA_TEXT, LESSON_SAMPLES, WRONG_SIGN_SAMPLES,
                       WRONG_SIGN_T_STOP)
 
@@ -61,7 +61,7 @@ def test_step_too_large_exits_3(tmp_path, capsys):
 
 
 def test_rk45_out_of_budget_exits_3(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(mrac_lesson.simulation, "RK45_MAX_STEPS", 5)
+    monkeypatch.setattr(mrac_lesson.core.simulation, "RK45_MAX_STEPS", 5)
     code = main(["--solver", "rk45", "--csv", str(tmp_path / "o.csv"), "--no-plots"])
     assert code == 3
     assert "budget of 5 steps" in capsys.readouterr().out

@@ -1,4 +1,4 @@
-"""The cross-implementation check (mrac_lesson/cross_check.py): every environment agrees with the compiled core at
+"""The cross-implementation check (mrac_lesson/environments/cross_check.py): every environment agrees with the compiled core at
 its tolerance on the three loops of the table, a wrong implementation is caught, the ode45 role is scipy's
 solve_ivp RK45 at the lesson's tolerances, and the table and figures say what they show."""
 
@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 import mrac_lesson as ml
 from mrac_lesson import cross_check as cc
-from mrac_lesson.plain_loop import plain_mrac_rk4
+from mrac_lesson.environments.plain_loop import plain_mrac_rk4
 from conftest import LESSON_FINAL_ERROR_NORM, LESSON_SAMPLES
 
 CASES = cc.standard_cases()

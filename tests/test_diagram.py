@@ -1,4 +1,4 @@
-"""The block diagram of the loop (mrac_lesson/diagram.py): every named block and signal is drawn on the caller's
+"""The block diagram of the loop (mrac_lesson/widgets/diagram.py): every named block and signal is drawn on the caller's
 axes, the law shows the sign it is given, and the package never touches pyplot."""
 
 import subprocess
@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 import mrac_lesson as ml
-from mrac_lesson.diagram import BLOCKS, SIGNALS, draw_block_diagram
+from mrac_lesson.widgets.diagram import BLOCKS, SIGNALS, draw_block_diagram
 
 
 def fresh_axes():
@@ -33,7 +33,7 @@ def test_every_named_block_and_signal_is_drawn_on_the_callers_axes():
 
 def test_both_x_and_r_reach_the_omega_junction_that_feeds_the_law():
     from matplotlib.text import Annotation
-    from mrac_lesson.diagram import OMEGA_JUNCTION
+    from mrac_lesson.widgets.diagram import OMEGA_JUNCTION
 
     diagram = draw_block_diagram(fresh_axes())
     ends = {name: [tuple(a.xy) for a in diagram.signals[name] if isinstance(a, Annotation)] for name in ("r", "x")}
@@ -77,7 +77,7 @@ def test_the_diagram_renders_without_pyplot():
     code = ("import sys, io\n"
             "import matplotlib\nmatplotlib.use('Agg')\n"
             "from matplotlib.figure import Figure\n"
-            "from mrac_lesson.diagram import draw_block_diagram\n"
+            "from mrac_lesson.widgets.diagram import draw_block_diagram\n"
             "fig = Figure(figsize=(10, 5.6)); draw_block_diagram(fig.add_subplot(), sign_b=-1)\n"
             "fig.savefig(io.BytesIO(), format='png')\n"
             "assert 'matplotlib.pyplot' not in sys.modules, 'the package imported pyplot'\n")

@@ -1,4 +1,4 @@
-"""mrac_lesson.excitation: the step's plane, the count of pinned directions, sums of sines, the window integral."""
+"""mrac_lesson.topics.excitation: the step's plane, the count of pinned directions, sums of sines, the window integral."""
 
 import numpy as np
 import pytest

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import mrac_lesson as ml
-from mrac_lesson.dynamics import closed_loop_rhs
+from mrac_lesson.core.dynamics import closed_loop_rhs
 from mrac_lesson.exercises import ex02_canonical_mrac_model as ex02
 from mrac_lesson.exercises import ex03_adaptive_law_and_proof as ex03
 

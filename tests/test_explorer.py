@@ -17,8 +17,8 @@ from mrac_lesson import LESSON_EXAMPLE, MRACInputError
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-import mrac_lesson.explorer as explorer_module
-from mrac_lesson.explorer import (BP_VALUES, FRAME_TILES, PREPARE_AFTER, Explorer, _envelope, _sticky_ylim, _tick_step,
+import mrac_lesson.widgets.explorer as explorer_module
+from mrac_lesson.widgets.explorer import (BP_VALUES, FRAME_TILES, PREPARE_AFTER, Explorer, _envelope, _sticky_ylim, _tick_step,
                                   png_bytes)
 from conftest import LESSON_FINAL_ERROR_NORM, WRONG_SIGN_SAMPLES, WRONG_SIGN_T_STOP
 

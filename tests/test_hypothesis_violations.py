@@ -10,8 +10,8 @@ import pytest
 
 import mrac_lesson as ml
 from mrac_lesson.cli import main
-from mrac_lesson.dynamics import closed_loop_rhs
-from mrac_lesson.monitoring import simulate_polarity_flip
+from mrac_lesson.core.dynamics import closed_loop_rhs
+from mrac_lesson.topics.monitoring import simulate_polarity_flip
 from conftest import LESSON_FINAL_ERROR_NORM
 
 VIOLATIONS = {

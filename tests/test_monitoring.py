@@ -8,7 +8,7 @@ import pytest
 from scipy import signal
 
 import mrac_lesson
-from mrac_lesson.monitoring import (FREEZE_GAIN, BenchTest, Monitor, MonitorReport, PolarityFlipResult,
+from mrac_lesson.topics.monitoring import (FREEZE_GAIN, BenchTest, Monitor, MonitorReport, PolarityFlipResult,
                                     SupervisedRun, bench_polarity_test, fixed_gain_eigenvalues,
                                     simulate_polarity_flip, simulate_supervised, wired_spec)
 

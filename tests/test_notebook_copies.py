@@ -1,4 +1,4 @@
-"""``mrac-lesson notebooks DEST``: a student's own copy of the suite (:mod:`mrac_lesson.notebook_copies`).
+"""``mrac-lesson notebooks DEST``: a student's own copy of the suite (:mod:`mrac_lesson.classroom.notebook_copies`).
 
 In-process tests of the command and the module, against a small stand-in
 suite (three files) and against the repository's notebooks (the editable
@@ -18,7 +18,7 @@ import pytest
 
 from mrac_lesson import notebook_copies
 from mrac_lesson.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_REFUSED, build_parser, main
-from mrac_lesson.notebook_copies import MANIFEST_NAME, CopyRefused, copy_notebooks, plan_copy, shipped_files
+from mrac_lesson.classroom.notebook_copies import MANIFEST_NAME, CopyRefused, copy_notebooks, plan_copy, shipped_files
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -187,10 +187,10 @@ def test_bad_arguments_are_one_line_errors(suite, capsys):
 
 
 def test_write_failure_mid_copy_is_reported_not_raised(suite, tmp_path, capsys, monkeypatch):
-    def refuse(path, data, mode):
-        raise PermissionError(13, "Permission denied", str(path))
+    def disk_error(fd):  # the disk fails while the copy is being written
+        raise OSError(5, "Input/output error")
 
-    monkeypatch.setattr(notebook_copies, "_write_atomically", refuse)
+    monkeypatch.setattr(os, "fsync", disk_error)
     code, _, err = run(["notebooks", str(tmp_path / "s")], capsys)
     assert code == EXIT_BAD_INPUT and "cannot be written" in err and "Traceback" not in err
 
@@ -230,3 +230,16 @@ def test_setup_py_ships_the_same_patterns():
             and not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Call))]
     exec(compile(ast.Module(body=body, type_ignores=[]), "setup.py", "exec"), namespace)
     assert tuple(namespace["shipped_patterns"]()) == notebook_copies.SHIPPED_PATTERNS
+
+
+def test_copying_the_notebooks_imports_no_numeric_code(tmp_path):
+    import subprocess
+    import sys
+
+    probe = ("import sys\n"
+             "from mrac_lesson.cli import main\n"
+             f"code = main(['notebooks', {str(tmp_path / 'copy')!r}])\n"
+             "heavy = sorted(m for m in ('numpy', 'numba', 'scipy', 'matplotlib') if m in sys.modules)\n"
+             "assert code == 0 and not heavy, (code, heavy)\n")
+    reply = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert reply.returncode == 0, reply.stderr

@@ -1,4 +1,4 @@
-"""The plain numpy loop (mrac_lesson.plain_loop) is an independent implementation: the compiled core must equal it.
+"""The plain numpy loop (mrac_lesson.environments.plain_loop) is an independent implementation: the compiled core must equal it.
 
 ``plain_mrac_rk4`` is written from the equations with no compiled code and no shared helper; here it is fed
 matrices computed independently as well (``P`` from scipy's Lyapunov solver, the command as a plain
@@ -12,7 +12,7 @@ from scipy import linalg
 
 import mrac_lesson
 from mrac_lesson import LESSON_EXAMPLE
-from mrac_lesson.plain_loop import plain_mrac_rk4
+from mrac_lesson.environments.plain_loop import plain_mrac_rk4
 from conftest import LESSON_DT, LESSON_FINAL_ERROR_NORM, LESSON_P, LESSON_T_FINAL
 
 TOL = 1e-12

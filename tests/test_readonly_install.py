@@ -1,4 +1,4 @@
-"""A read-only install imports and simulates (numba's cache folder, :mod:`mrac_lesson.numba_cache`).
+"""A read-only install imports and simulates (numba's cache folder, :mod:`mrac_lesson.core.numba_cache`).
 
 The end-to-end test builds a wheel of the package, installs it non-editable
 (``pip install --target``) into a scratch site-packages, makes the package

@@ -20,13 +20,13 @@ import numpy as np
 import pytest
 
 import mrac_lesson as ml
-import mrac_lesson.simulation as sim
+import mrac_lesson.core.simulation as sim
 
 #: numpy >= 1.25 keeps it in numpy.exceptions, older releases at the top level
 COMPLEX_WARNING = getattr(np, "exceptions", np).ComplexWarning
 from mrac_lesson.cli import main as cli_main
-from mrac_lesson.export import csv_columns
-from mrac_lesson.simulation import H_RHO_LIMIT
+from mrac_lesson.core.export import csv_columns
+from mrac_lesson.core.simulation import H_RHO_LIMIT
 
 SHORT_MESSAGE = 400
 STEP_TOO_LARGE = re.compile(r"step (is )?too large")
@@ -423,7 +423,7 @@ FLIPS = {
 
 @pytest.mark.parametrize("changes", list(FLIPS.values()), ids=list(FLIPS))
 def test_item9_polarity_flip_time_axis_and_divergence_time(changes):
-    from mrac_lesson.monitoring import simulate_polarity_flip
+    from mrac_lesson.topics.monitoring import simulate_polarity_flip
 
     flip = simulate_polarity_flip(**changes)
     t = np.asarray(flip.t)
@@ -636,7 +636,7 @@ BAD_EXPLORER = {
 
 @pytest.mark.parametrize("changes,parameter", list(BAD_EXPLORER.values()), ids=list(BAD_EXPLORER))
 def test_item13_explorer_constructor_gives_named_errors(changes, parameter):
-    from mrac_lesson.explorer import Explorer
+    from mrac_lesson.widgets.explorer import Explorer
 
     with pytest.raises(ml.MRACInputError) as info:
         Explorer(**changes)
@@ -652,7 +652,7 @@ EXPLORER_MOVES = {
 
 @pytest.mark.parametrize("changes,moves", list(EXPLORER_MOVES.values()), ids=list(EXPLORER_MOVES))
 def test_item13_explorer_never_raises(changes, moves):
-    from mrac_lesson.explorer import Explorer
+    from mrac_lesson.widgets.explorer import Explorer
 
     explorer = Explorer(**changes)
     for name, value in moves:

@@ -35,7 +35,7 @@ import pytest
 
 from install_support import (ROOT, as_nobody_prefix, build_wheel, copy_source_tree, make_read_only,
                              require_root_and_setpriv, rmtree, unprivileged_ids)
-from mrac_lesson.notebook_copies import MANIFEST_NAME, shipped_files
+from mrac_lesson.classroom.notebook_copies import MANIFEST_NAME, shipped_files
 
 WHAT = "shared-install test"
 
@@ -127,7 +127,7 @@ def test_students_copy_refusal_force_and_notebooks_under_nbval(hub):
         assert _digest(dest / rel) == _digest(hub["src"] / "notebooks" / rel), f"{rel} differs from the repository's"
         assert (dest / rel).stat().st_uid == hub["uid"] and (dest / rel).stat().st_mode & 0o200, \
             f"{rel} should belong to the student and be writable"
-    where = run(str(hub["python"]), "-c", "import mrac_lesson.notebook_copies as n, mrac_lesson; "
+    where = run(str(hub["python"]), "-c", "import mrac_lesson.classroom.notebook_copies as n, mrac_lesson; "
                                           "print(mrac_lesson.__file__); print(n.notebook_source())")
     assert where.returncode == 0, where.stderr
     assert where.stdout.split() == [str(hub["pkg"] / "__init__.py"), str(hub["pkg"] / "_notebooks")]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import mrac_lesson
-import mrac_lesson.simulation
+import mrac_lesson.core.simulation
 from mrac_lesson import MRACInputError
 from conftest import LESSON_DT, WRONG_SIGN_T_NONFINITE, WRONG_SIGN_T_STOP
 
@@ -82,7 +82,7 @@ def test_the_lesson_stop_times():
 
 @pytest.mark.parametrize("b_p, sign_b", [(2.0, 1.0), (2.0, -1.0), (-2.0, -1.0), (-2.0, 1.0)])
 def test_rk45_out_of_budget_is_status_minus_1_whatever_the_sign(monkeypatch, b_p, sign_b):
-    monkeypatch.setattr(mrac_lesson.simulation, "RK45_MAX_STEPS", 5)
+    monkeypatch.setattr(mrac_lesson.core.simulation, "RK45_MAX_STEPS", 5)
     res = mrac_lesson.simulate(solver="rk45", b_p=b_p, sign_b=sign_b)
     assert res.status == -1 and res.stop_reason == "budget"
     assert not res.success and not res.diverged
@@ -100,7 +100,7 @@ def test_rk45_that_cannot_step_on_is_status_minus_1():
 
 
 def test_status_codes_of_the_stop_reasons():
-    status_of = mrac_lesson.simulation.status_of
+    status_of = mrac_lesson.core.simulation.status_of
     assert [status_of(r) for r in (None, "nonfinite", "bound", "step", "solver", "budget")] == [0, 1, 1, 2, -1, -1]
 
 

@@ -1,4 +1,4 @@
-"""mrac_lesson.sweeps: grids over (b_p, Gamma scale), the heat-map plot, the Monte Carlo, the slider widget.
+"""mrac_lesson.topics.sweeps: grids over (b_p, Gamma scale), the heat-map plot, the Monte Carlo, the slider widget.
 
 Runs are kept short (a few seconds of simulated time, small grids); the claims of 10_admissible_set at full size
 are asserted in the notebook itself.

@@ -1,4 +1,4 @@
-"""The sympy derivations (mrac_lesson/symbolic.py): the error model and V_dot for canonical plants of order 1-4 with
+"""The sympy derivations (mrac_lesson/environments/symbolic.py): the error model and V_dot for canonical plants of order 1-4 with
 symbolic coefficients, the mixed term's factor against the package's, exact P and theta*, and the lambdified
 right-hand side against the compiled one."""
 
@@ -11,7 +11,7 @@ import sympy as sp
 
 import mrac_lesson as ml
 from mrac_lesson import symbolic
-from mrac_lesson.cross_check import rhs_check
+from mrac_lesson.environments.cross_check import rhs_check
 from conftest import LESSON_P, LESSON_THETA_STAR
 
 ORDERS = (1, 2, 3, 4)
@@ -159,7 +159,7 @@ def test_bad_input_names_the_parameter():
 
 
 def test_import_mrac_lesson_imports_neither_sympy_nor_control():
-    code = ("import sys, mrac_lesson, mrac_lesson.exercises, mrac_lesson.diagram, mrac_lesson.cross_check; "
+    code = ("import sys, mrac_lesson, mrac_lesson.exercises, mrac_lesson.widgets.diagram, mrac_lesson.environments.cross_check; "
             "print('sympy' in sys.modules, 'control' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr

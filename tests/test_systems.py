@@ -6,8 +6,8 @@ import pytest
 from mrac_lesson import (CanonicalPlant, MatchingError, MRACInputError, ReferenceModel, SignDefiniteSet,
                          canonical_realization, high_frequency_gain, input_vector, is_hurwitz, lyapunov_matrix,
                          matching_parameters, relative_degree)
-from mrac_lesson.design import require_hurwitz
-from mrac_lesson.systems import companion_matrix
+from mrac_lesson.core.design import require_hurwitz
+from mrac_lesson.core.systems import companion_matrix
 
 
 @pytest.mark.parametrize("num, den, rho, k_p", [

@@ -11,10 +11,10 @@ import pytest
 import mrac_lesson as ml
 from mrac_lesson import (AdaptiveController, CanonicalPlant, ClosedLoop, DivergenceError, LESSON_EXAMPLE, LoopSpec,
                          MatchingError, MRACInputError, ReferenceModel)
-from mrac_lesson.diagnostics import Diagnostics
-from mrac_lesson.explorer import Explorer
-from mrac_lesson.monitoring import simulate_polarity_flip
-from mrac_lesson.spec import FIELDS
+from mrac_lesson.core.diagnostics import Diagnostics
+from mrac_lesson.widgets.explorer import Explorer
+from mrac_lesson.topics.monitoring import simulate_polarity_flip
+from mrac_lesson.core.spec import FIELDS
 from conftest import WRONG_SIGN_MESSAGE, WRONG_SIGN_SAMPLES
 
 #: One value per setting that differs from the example's (each a valid spec on its own).

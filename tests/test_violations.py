@@ -1,4 +1,4 @@
-"""mrac_lesson.violations: the helpers of 12_beyond_the_theorem (tuned start, linearisation, lag stability map,
+"""mrac_lesson.topics.violations: the helpers of 12_beyond_the_theorem (tuned start, linearisation, lag stability map,
 saturation mask, figures).
 
 Each test asserts something the helper could get wrong: the tuned start is an equilibrium without a lag, the

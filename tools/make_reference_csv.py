@@ -6,9 +6,9 @@ Run from a source checkout::
     python tools/make_reference_csv.py --output other.csv
 
 The file is the lesson's common schema (``t, x1, x2, xm1, xm2, e1, e2, theta_x1, theta_x2, theta_r, u``;
-``mrac_lesson.export``), one row per sample of the 20 s run at ``dt = 0.002 s``, numbers with 17
-significant digits. The trajectory comes from :func:`mrac_lesson.plain_loop.plain_mrac_rk4`, the transparent
-reference implementation, not from the compiled core (through :func:`mrac_lesson.cross_check.write_plain_script_csv`,
+``mrac_lesson.core.export``), one row per sample of the 20 s run at ``dt = 0.002 s``, numbers with 17
+significant digits. The trajectory comes from :func:`mrac_lesson.environments.plain_loop.plain_mrac_rk4`, the transparent
+reference implementation, not from the compiled core (through :func:`mrac_lesson.environments.cross_check.write_plain_script_csv`,
 which notebook 09 uses too), so that ``tests/test_reference_csv.py`` can check a fresh run of the command line
 (``python -m mrac_lesson --csv PATH --no-plots``) against it column by column, as the lesson's cross-language
 regression test would (``09_five_environments``).
@@ -31,7 +31,7 @@ DEFAULT_OUTPUT = ROOT / "tests" / "data" / "lesson_example_reference.csv"
 def write_reference(path: Path) -> Path:
     """Compute the example with the plain script and write it to ``path`` atomically; returns ``path``."""
     from mrac_lesson import LESSON_EXAMPLE
-    from mrac_lesson.cross_check import write_plain_script_csv
+    from mrac_lesson.environments.cross_check import write_plain_script_csv
 
     return write_plain_script_csv(path, LESSON_EXAMPLE)
 

@@ -24,7 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..validation import short_repr
+from ..core.validation import short_repr
 
 __all__ = ["Exercise", "Verdict", "check", "register", "exercises", "read_numbers", "read_number", "EXERCISES",
            "NOT_ATTEMPTED"]

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..design import is_hurwitz
-from ..errors import MRACInputError
-from ..systems import SignDefiniteSet, canonical_realization, companion_matrix, high_frequency_gain, relative_degree
+from ..core.design import is_hurwitz
+from ..core.errors import MRACInputError
+from ..core.systems import SignDefiniteSet, canonical_realization, companion_matrix, high_frequency_gain, relative_degree
 from . import Exercise, register
 
 NOTEBOOK = "01_high_frequency_gain"

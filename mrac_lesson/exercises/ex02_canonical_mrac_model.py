@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..closed_loop import ClosedLoop
-from ..design import matching_parameters
-from ..dynamics import closed_loop_rhs
-from ..errors import MatchingError
-from ..spec import LESSON_EXAMPLE
-from ..systems import companion_matrix, input_vector
+from ..core.closed_loop import ClosedLoop
+from ..core.design import matching_parameters
+from ..core.dynamics import closed_loop_rhs
+from ..core.errors import MatchingError
+from ..core.spec import LESSON_EXAMPLE
+from ..core.systems import companion_matrix, input_vector
 from . import Exercise, read_numbers as _numbers, register
 
 NOTEBOOK = "02_canonical_mrac_model"

@@ -20,13 +20,13 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..closed_loop import ClosedLoop
-from ..design import is_hurwitz, lyapunov_matrix, matching_parameters
-from ..diagnostics import compute_diagnostics
-from ..errors import MatchingError, MRACInputError
-from ..simulation import simulate
-from ..spec import LESSON_EXAMPLE
-from ..systems import SignDefiniteSet, companion_matrix, input_vector
+from ..core.closed_loop import ClosedLoop
+from ..core.design import is_hurwitz, lyapunov_matrix, matching_parameters
+from ..core.diagnostics import compute_diagnostics
+from ..core.errors import MatchingError, MRACInputError
+from ..core.simulation import simulate
+from ..core.spec import LESSON_EXAMPLE
+from ..core.systems import SignDefiniteSet, companion_matrix, input_vector
 from . import Exercise, read_numbers as _numbers, register
 
 NOTEBOOK = "03_adaptive_law_and_proof"

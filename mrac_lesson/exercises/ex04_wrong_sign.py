@@ -86,7 +86,7 @@ register(Exercise(
 @lru_cache(maxsize=None)
 def v_dot_at_state() -> tuple[float, float, float]:
     """``(V_dot, dissipation, mixed)`` at :data:`V_DOT_STATE` for the lesson's loop with ``s_b = -1``."""
-    from ..diagnostics import compute_diagnostics
+    from ..core.diagnostics import compute_diagnostics
 
     loop = _ml().ClosedLoop.from_spec(sign_b=-1.0)
     s = V_DOT_STATE

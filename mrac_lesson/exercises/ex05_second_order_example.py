@@ -135,7 +135,7 @@ def step_limit_run(dt: float):
 
 def step_limit() -> float:
     """The dt at which ``h rho`` reaches the RK4 trust limit, scaled from a run at the lesson's dt."""
-    from ..simulation import H_RHO_LIMIT
+    from ..core.simulation import H_RHO_LIMIT
 
     base = step_limit_run(0.002)
     return 0.002 * H_RHO_LIMIT / base.h_rho

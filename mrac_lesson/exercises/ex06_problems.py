@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..closed_loop import ClosedLoop
-from ..design import lyapunov_matrix, matching_parameters
-from ..systems import companion_matrix
+from ..core.closed_loop import ClosedLoop
+from ..core.design import lyapunov_matrix, matching_parameters
+from ..core.systems import companion_matrix
 from . import Exercise, read_number, register
 
 NOTEBOOK = "06_problems"

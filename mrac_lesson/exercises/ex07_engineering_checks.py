@@ -14,8 +14,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..simulation import simulate
-from ..systems import companion_matrix
+from ..core.simulation import simulate
+from ..core.systems import companion_matrix
 from . import Exercise, read_number as _number, register
 
 NOTEBOOK = "07_engineering_checks"
@@ -26,7 +26,7 @@ def _close(a, b, rtol=1e-6, atol=1e-12) -> bool:
 
 
 def _monitoring():
-    from .. import monitoring  # imported on first use: the exercises load with the package
+    from ..topics import monitoring
 
     return monitoring
 
@@ -143,7 +143,7 @@ WEAK_U_MAX = 5.0
 
 
 def _weakest_gain():
-    from ..spec import LESSON_EXAMPLE
+    from ..core.spec import LESSON_EXAMPLE
 
     spec = LESSON_EXAMPLE
     x1 = spec.b_m / spec.a_m[0] * spec.ref_amplitude   # the model's steady state under the unit step

@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..validation import short_repr
+from ..core.validation import short_repr
 from . import Exercise, read_number, register
 
 NOTEBOOK = "09_five_environments"
@@ -25,8 +25,8 @@ LYAP_AM = (3.0, 4.0)   # A_m = [[0, 1], [-3, -4]], poles -1 and -3
 
 
 def _lyap_cases():
-    from ..design import lyapunov_matrix
-    from ..systems import companion_matrix
+    from ..core.design import lyapunov_matrix
+    from ..core.systems import companion_matrix
 
     A_m = companion_matrix(LYAP_AM)
     right = lyapunov_matrix(A_m)                  # A_m^T P + P A_m = -I
@@ -35,9 +35,9 @@ def _lyap_cases():
 
 
 def _lesson_P():
-    from ..design import lyapunov_matrix
-    from ..spec import LESSON_EXAMPLE
-    from ..systems import companion_matrix
+    from ..core.design import lyapunov_matrix
+    from ..core.spec import LESSON_EXAMPLE
+    from ..core.systems import companion_matrix
 
     return lyapunov_matrix(companion_matrix(LESSON_EXAMPLE.a_m))
 
@@ -100,7 +100,7 @@ TOLERANCE_ENVIRONMENTS = ("plain script", "adaptive solver", "block diagram", "s
 
 
 def _tolerances():
-    from ..cross_check import TOLERANCES
+    from ..environments.cross_check import TOLERANCES
 
     return {name: TOLERANCES[name] for name in TOLERANCE_ENVIRONMENTS}
 
@@ -177,7 +177,7 @@ FACTOR_TEST_GAINS = (-1.7, -0.3)     # the answer is compared with sympy's facto
 
 @lru_cache(maxsize=1)
 def _wrong_sign_factor():
-    from ..symbolic import lyapunov_rate
+    from ..environments.symbolic import lyapunov_rate
 
     rate = lyapunov_rate(FACTOR_ORDER, gain_sign=-1, s_hat="wrong")
     assert rate.remainder == 0, "the sympy split of V_dot is not exact"
@@ -251,7 +251,7 @@ MISWIRED_INPUTS = ("x_m", "-x")      # the colleague's junction: e' = x_m - x = 
 
 
 def _repairing_sign():
-    from ..spec import LESSON_EXAMPLE
+    from ..core.spec import LESSON_EXAMPLE
 
     # e' = -e flips sigma_e, so the law -s_b Gamma omega sigma_e' = +s_b Gamma omega sigma_e acts like the sign
     # -s_b: the loop is the lesson's (sgn b_p) when -s_b = sgn b_p

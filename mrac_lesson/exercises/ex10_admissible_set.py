@@ -137,7 +137,7 @@ register(Exercise(
 # -- 3. analyse: the bound on the error from V(0) --------------------------------------------------------------
 def error_bound_parts():
     """``(V0, V0_error_part, lambda_min(P), lambda_max(P))`` for the lesson's example (package numbers)."""
-    from ..diagnostics import compute_diagnostics
+    from ..core.diagnostics import compute_diagnostics
 
     ml = _ml()
     loop = ml.ClosedLoop.from_spec()

@@ -27,7 +27,7 @@ def _ml():
 
 
 def _ex():
-    from .. import excitation
+    from ..topics import excitation
 
     return excitation
 

@@ -39,7 +39,7 @@ def _ml():
 def disturbance_extra_term() -> float:
     """``extra_term`` of the package's diagnostics at the prompt's state (``theta_hat = theta*``)."""
     ml = _ml()
-    from ..diagnostics import compute_diagnostics
+    from ..core.diagnostics import compute_diagnostics
 
     s = EXTRA_STATE
     loop = ml.ClosedLoop.from_spec(b_p=s["b_p"], sign_b=s["sign_b"], disturbance=s["d"])
@@ -132,7 +132,7 @@ register(Exercise(
 @lru_cache(maxsize=None)
 def lag_boundary(tau_a: float = LAG_TAU) -> float:
     """The Gamma scale where the tuned loop with lag ``tau_a`` starts to grow (the package's linearisation)."""
-    from ..violations import gain_boundary
+    from ..topics.violations import gain_boundary
 
     return gain_boundary(tau_a)
 

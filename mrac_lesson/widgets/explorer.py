@@ -43,12 +43,12 @@ from matplotlib.transforms import Bbox
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator, SymmetricalLogLocator
 
 from . import plotting
-from .errors import MRACInputError, MRACWarning
-from .references import REFERENCE_KINDS
-from .simulation import simulate
-from .spec import LoopSpec, spec_from
-from .systems import SignDefiniteSet
-from .validation import as_positive_scalar
+from ..core.errors import MRACInputError, MRACWarning
+from ..core.references import REFERENCE_KINDS
+from ..core.simulation import simulate
+from ..core.spec import LoopSpec, spec_from
+from ..core.systems import SignDefiniteSet
+from ..core.validation import as_positive_scalar
 
 __all__ = ["Explorer", "BP_VALUES", "B_MINUS", "B_PLUS"]
 

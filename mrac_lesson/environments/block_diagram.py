@@ -40,10 +40,10 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .closed_loop import ClosedLoop
-from .errors import MRACInputError
-from .references import sample_reference
-from .spec import LoopSpec, spec_from
+from ..core.closed_loop import ClosedLoop
+from ..core.errors import MRACInputError
+from ..core.references import sample_reference
+from ..core.spec import LoopSpec, spec_from
 
 __all__ = ["BLOCKS", "SIGNALS", "METHOD", "RTOL", "ATOL", "names", "loop_blocks", "loop_system",
            "simulate_block_diagram", "BlockDiagramRun", "lyapunov_P"]

@@ -28,14 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .batch import simulate_batch
-from .closed_loop import ClosedLoop
-from .dynamics import closed_loop_rhs
-from .errors import MRACInputError
-from .plotting import TIME_LABEL
-from .simulation import STATUS_DIVERGED, STATUS_SUCCESS
-from .spec import LoopSpec, spec_from
-from .validation import as_finite_vector, as_positive_scalar, short_repr
+from ..core.batch import simulate_batch
+from ..core.closed_loop import ClosedLoop
+from ..core.dynamics import closed_loop_rhs
+from ..core.errors import MRACInputError
+from ..widgets.plotting import TIME_LABEL
+from ..core.simulation import STATUS_DIVERGED, STATUS_SUCCESS
+from ..core.spec import LoopSpec, spec_from
+from ..core.validation import as_finite_vector, as_positive_scalar, short_repr
 
 __all__ = ["tuned_start", "set_point", "jacobian", "linear_modes", "linear_growth_rate", "input_to_sigma", "LagStabilityMap", "lag_stability_map",
            "gain_boundary", "saturated", "plot_stability_map", "plot_energy_budget", "plot_saturation", "DEPARTURE_TOLERANCE",

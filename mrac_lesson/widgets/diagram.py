@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 from matplotlib.patches import Circle, FancyBboxPatch
 
-from .validation import as_sign
+from ..core.validation import as_sign
 
 __all__ = ["BlockDiagram", "draw_block_diagram", "BLOCKS", "SIGNALS", "BlockWiring", "draw_block_wiring",
            "WIRING_BLOCKS", "WIRING_SIGNALS"]

@@ -36,12 +36,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .errors import MRACInputError
-from .simulation import SimulationResult, simulate
-from .spec import LoopSpec, spec_from
-from .systems import companion_matrix, input_vector
-from .validation import MIN_GAIN, as_finite_vector, as_gain, as_positive_scalar, as_sign, short_repr
-from .values import ArrayValue
+from ..core.errors import MRACInputError
+from ..core.simulation import SimulationResult, simulate
+from ..core.spec import LoopSpec, spec_from
+from ..core.systems import companion_matrix, input_vector
+from ..core.validation import MIN_GAIN, as_finite_vector, as_gain, as_positive_scalar, as_sign, short_repr
+from ..core.values import ArrayValue
 
 __all__ = ["Monitor", "MonitorReport", "PolarityFlipResult", "simulate_polarity_flip", "SupervisedRun",
            "simulate_supervised", "ACTIONS", "FREEZE_GAIN", "BenchTest", "bench_polarity_test", "wired_spec",

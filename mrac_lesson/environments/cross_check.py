@@ -49,12 +49,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .closed_loop import ClosedLoop
-from .diagnostics import compute_diagnostics
-from .errors import MRACInputError
+from ..core.closed_loop import ClosedLoop
+from ..core.diagnostics import compute_diagnostics
+from ..core.errors import MRACInputError
 from .plain_loop import plain_mrac_rk4
-from .simulation import RK45_ATOL, RK45_RTOL, simulate
-from .spec import LESSON_EXAMPLE, LoopSpec, spec_from
+from ..core.simulation import RK45_ATOL, RK45_RTOL, simulate
+from ..core.spec import LESSON_EXAMPLE, LoopSpec, spec_from
 
 __all__ = ["ENVIRONMENTS", "ROLES", "METHODS", "TOLERANCES", "RHS_TOLERANCE", "SYMBOLIC_METHOD", "SYMBOLIC_RTOL",
            "SYMBOLIC_ATOL", "standard_cases", "EnvironmentRun", "CheckRow", "CrossCheck", "run_environment",
@@ -376,7 +376,7 @@ def common_table(spec: LoopSpec, t, z):
     table : ndarray
         One row per sample: ``t, x, x_m, e = x - x_m, theta_hat, u = theta_hat^T [x; r]``.
     """
-    from .export import csv_columns
+    from ..core.export import csv_columns
 
     n = spec.order
     t, z = np.asarray(t, dtype=float), np.asarray(z, dtype=float)
@@ -391,7 +391,7 @@ def write_table(path, header, table):
     """Write a common-schema table as the command line does (17 significant digits), atomically; returns the path."""
     from pathlib import Path
 
-    from .export import atomic_output
+    from ..core.export import atomic_output
 
     with atomic_output(path, "w") as fh:
         np.savetxt(fh, table, fmt="%.17g", delimiter=",", header=",".join(header), comments="")

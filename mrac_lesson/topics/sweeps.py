@@ -34,12 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .batch import BatchResult, simulate_batch
-from .closed_loop import ClosedLoop
-from .errors import MRACInputError
-from .spec import LoopSpec, spec_from
-from .systems import SignDefiniteSet
-from .validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
+from ..core.batch import BatchResult, simulate_batch
+from ..core.closed_loop import ClosedLoop
+from ..core.errors import MRACInputError
+from ..core.spec import LoopSpec, spec_from
+from ..core.systems import SignDefiniteSet
+from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
 
 __all__ = ["GainGrid", "gain_grid", "log_grid", "along_diagonals", "plot_map", "MAPS", "sample_runs", "MonteCarlo", "monte_carlo",
            "lyapunov_values", "worst_case", "lyapunov_ratios", "FigureSliders", "grid_viewer"]
@@ -566,7 +566,7 @@ def lyapunov_ratios(sweep: BatchResult, indices, *, every: int = 10):
     ratios : (len(indices), M) ndarray
         ``nan`` after a run stopped (none should, in the admissible set with the right sign).
     """
-    from .simulation import simulate
+    from ..core.simulation import simulate
 
     indices = [int(j) for j in np.atleast_1d(np.asarray(indices, dtype=np.int64))]
     if not indices or min(indices) < 0 or max(indices) >= sweep.runs:
@@ -655,8 +655,8 @@ def grid_viewer(grid: GainGrid, values: str = "final_error_norm", *, rows=None, 
     """
     import ipywidgets as widgets
 
-    from . import plotting
-    from .simulation import simulate
+    from ..widgets import plotting
+    from ..core.simulation import simulate
 
     rows = np.ones(grid.shape[0], bool) if rows is None else np.asarray(rows, bool)
     row_index = np.flatnonzero(rows)

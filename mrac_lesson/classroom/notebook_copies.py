@@ -31,12 +31,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .export import _fsync_dir
-from .export import _new_file_mode as _export_new_file_mode
+from ..files import fsync_dir, new_file_mode, write_atomically
 
 __all__ = ["SHIPPED_PATTERNS", "MANIFEST_NAME", "CopyPlan", "CopyRefused", "notebook_source", "shipped_files",
            "plan_copy", "copy_notebooks"]
@@ -47,7 +45,7 @@ SHIPPED_PATTERNS = ("*.ipynb", "images/*.png", "images/*.tsv", "INSTRUCTOR.md", 
 #: The manifest written beside the copies (hidden, so JupyterLab's file browser does not show it).
 MANIFEST_NAME = ".mrac-lesson-copy.json"
 _MANIFEST_FORMAT = 1
-_PACKAGE_DIR = Path(__file__).resolve().parent
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
 class CopyRefused(Exception):
@@ -178,37 +176,6 @@ def plan_copy(dest, source=None) -> CopyPlan:
     return plan
 
 
-def _new_file_mode() -> int:
-    """``0666`` less the umask: what a new file gets (read without changing the process's umask)."""
-    return _export_new_file_mode(Path(os.devnull) / "no-such-file")
-
-
-def _write_atomically(path: Path, data: bytes, mode: int) -> None:
-    """Replace ``path`` (a symlink itself, not its target) by a file holding ``data``, in one rename."""
-    if path.is_dir() and not path.is_symlink():
-        raise IsADirectoryError(21, "is a folder", str(path))
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        with _suppress_oserror():
-            os.unlink(tmp)
-        raise
-
-
-class _suppress_oserror:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        return exc_type is not None and issubclass(exc_type, OSError)
-
-
 def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
     """Copy the suite into ``dest`` (made if missing) and record the copy in its manifest.
 
@@ -241,22 +208,22 @@ def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
                           students_changes=True)
     dest = plan.dest
     writes = plan.to_write + (plan.changed if force else [])
-    mode = _new_file_mode()
+    mode = new_file_mode()
     try:
         dest.mkdir(parents=True, exist_ok=True)
         for rel in sorted(writes):
             target = dest / rel
             target.parent.mkdir(parents=True, exist_ok=True)
             data = (plan.source / rel).read_bytes()
-            _write_atomically(target, data, mode)
+            write_atomically(target, data, follow_symlinks=False, permissions=mode)
         manifest = {"format": _MANIFEST_FORMAT, "package": "mrac-lesson", "version": _version(),
                     "files": {rel: plan.hashes[rel] for rel in sorted(plan.hashes)}}
         # files of an earlier copy that no longer ship stay recorded, so they are still recognised as ours
         for rel, digest in _read_manifest(dest).items():
             manifest["files"].setdefault(rel, digest)
         text = json.dumps(manifest, indent=1, sort_keys=True) + "\n"
-        _write_atomically(dest / MANIFEST_NAME, text.encode("utf-8"), mode)
-        _fsync_dir(dest)
+        write_atomically(dest / MANIFEST_NAME, text.encode("utf-8"), follow_symlinks=False, permissions=mode)
+        fsync_dir(dest)
     except OSError as exc:
         where = exc.filename or dest
         raise CopyRefused([f"{where}: cannot be written ({exc.strerror or exc})"]) from None
@@ -266,7 +233,7 @@ def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
 
 
 def _version() -> str:
-    from . import __version__
+    from .. import __version__
 
     return __version__
 

@@ -36,8 +36,8 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from .errors import MRACInputError
-from .validation import as_order
+from ..core.errors import MRACInputError
+from ..core.validation import as_order
 
 __all__ = ["companion", "input_vector", "symbols_of_order", "matching_parameters", "error_model", "ErrorModel",
            "lyapunov_rate", "LyapunovRate", "lyapunov_matrix", "exact", "closed_loop_rhs", "rhs_function",

@@ -31,12 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .closed_loop import ClosedLoop
-from .errors import MRACInputError
-from .references import MultiSine
-from .spec import LoopSpec, spec_from
-from .systems import input_vector
-from .validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
+from ..core.closed_loop import ClosedLoop
+from ..core.errors import MRACInputError
+from ..core.references import MultiSine
+from ..core.spec import LoopSpec, spec_from
+from ..core.systems import input_vector
+from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
 
 __all__ = ["StepFit", "step_fit", "steady_regressor", "Excitation", "excitation", "pinned_count", "excitation_gramian",
            "frequencies_needed", "sum_of_sines", "parameter_error_norm", "excitation_sliders"]
@@ -317,7 +317,7 @@ def excitation_sliders(spec: LoopSpec | None = None, *, t_final: float = 60.0, d
     """
     import ipywidgets as widgets
 
-    from .simulation import simulate
+    from ..core.simulation import simulate
     from .sweeps import FigureSliders
 
     spec = spec_from(spec).replace(t_final=as_positive_scalar(t_final, "t_final"))
