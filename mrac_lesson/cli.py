@@ -148,9 +148,13 @@ def main(argv=None) -> int:
         return EXIT_INTERRUPTED
 
 
+def _command_prog(command: str) -> str:
+    """``mrac-lesson COMMAND`` when run as the installed command, else ``mrac_lesson COMMAND``."""
+    return ("mrac-lesson" if Path(sys.argv[0]).name == "mrac-lesson" else PROG) + " " + command
+
+
 def _notebooks_prog() -> str:
-    """``mrac-lesson notebooks`` when run as the installed command, else ``mrac_lesson notebooks``."""
-    return ("mrac-lesson" if Path(sys.argv[0]).name == "mrac-lesson" else PROG) + " notebooks"
+    return _command_prog("notebooks")
 
 
 def build_notebooks_parser() -> argparse.ArgumentParser:
@@ -217,6 +221,10 @@ def _main(argv) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "notebooks":
         return _notebooks_main(argv[1:])
+    if argv and argv[0] == "reading-copy":
+        from .classroom.reading_copy import main as reading_copy_main
+
+        return reading_copy_main(argv[1:], prog=_command_prog("reading-copy"))
     return _simulate_main(argv)
 
 

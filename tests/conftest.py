@@ -2,21 +2,21 @@
 
 Also the hypothesis profiles: ``ci`` (derandomized: the same examples on every run, so a red CI is
 reproducible and a green one is not luck; no deadline, since a shared machine's timings vary; the
-failing example's blob printed) is loaded when ``CI=true``, as ``.ci/run`` sets it; ``dev`` (hypothesis'
+failing example's blob printed) is loaded when ``CI`` is on (``mrac_lesson.flags.in_ci``: any value but empty, 0, false, no or off); ``dev`` (hypothesis'
 defaults, random examples) otherwise. Select one by hand with ``--hypothesis-profile=ci``.
 """
 
-import os
 
 import numpy as np
 import pytest
 from hypothesis import settings
 
 import mrac_lesson
+from mrac_lesson.flags import in_ci
 
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
-settings.register_profile("dev", settings())
-settings.load_profile("ci" if os.environ.get("CI") == "true" else "dev")
+settings.register_profile("dev", settings.get_profile("default"))  # not settings(): hypothesis picks its own CI default when CI is set
+settings.load_profile("ci" if in_ci() else "dev")
 
 #: Figures printed by the lesson's own programs for its section-7 example.
 LESSON_FINAL_ERROR_NORM = "3.254382e-06"  # format .6e

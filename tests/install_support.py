@@ -19,8 +19,10 @@ from pathlib import Path
 
 import pytest
 
+from mrac_lesson.flags import in_ci
+
 ROOT = Path(__file__).resolve().parents[1]
-IN_CI = os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
+IN_CI = in_ci()
 
 #: What a clean clone holds that the build reads: the package, the notebooks, the build files.
 SOURCE_DIRS = ("mrac_lesson", "notebooks")

@@ -1,10 +1,12 @@
-"""The suite's exercises: enough of them, each with a checker, a hidden solution and typical wrong answers rejected.
+"""The suite's exercises: enough of them, each with a checker, a worked solution and typical wrong answers rejected.
 
-The worked solutions themselves are asserted inside the notebooks (nbval runs them); here every checker
-is fed the typical wrong answers its exercise lists, and every exercise is found in its notebook with an
-answer cell and a hidden solution cell that call the same checker.
+Every worked solution (a function of its exercise's module, shown only when the reader asks with
+``ml.exercises.solution(name)``) is run here and must satisfy its own checker; every checker is fed the
+typical wrong answers its exercise lists; every exercise is found in its notebook with an answer cell, and
+with no solution code a Run All would execute.
 """
 
+import re
 from pathlib import Path
 
 import nbformat
@@ -69,20 +71,49 @@ def test_unanswered_and_unreadable_answers_get_words_not_tracebacks(exercise):
 
 
 @pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
-def test_exercise_has_an_answer_cell_and_a_hidden_solution_in_its_notebook(exercise):
+def test_every_worked_solution_satisfies_its_checker(exercise):
+    shown = exercises.solution(exercise.name)
+    assert shown.verdict.correct is True, f"{exercise.name}: the worked solution is rejected: {shown.verdict.message}"
+    assert shown.code.startswith("def ") and "return" in shown.code, f"{exercise.name}: the solution shows no code"
+    assert exercise.name in shown._repr_html_() and str(shown), "the solution displays its name, code and verdict"
+
+
+@pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
+def test_exercise_has_an_answer_cell_and_no_solution_that_run_all_would_show(exercise):
     nb = notebook_of(exercise)
     call = f'check("{exercise.name}"'
     answers = [c for c in nb.cells if c.cell_type == "code" and "exercise" in c.metadata.get("tags", [])
                and call in c.source]
-    solutions = [c for c in nb.cells if c.cell_type == "code" and "solution" in c.metadata.get("tags", [])
-                 and call in c.source]
     assert answers, f"{exercise.notebook} has no answer cell (tag 'exercise') calling {call})"
-    assert solutions, f"{exercise.notebook} has no solution cell (tag 'solution') calling {call})"
-    for cell in solutions:
-        assert cell.metadata.get("jupyter", {}).get("source_hidden") is True, "the solution is hidden until opened"
-        assert cell.metadata.get("jupyter", {}).get("outputs_hidden") is True, "its output is hidden too"
-        assert not cell.get("outputs"), "a committed solution cell keeps no output (it would give the answer away)"
-        assert "assert" in cell.source, "the solution cell asserts that the checker accepts it"
+    for cell in answers:
+        assert "answer = ..." in cell.source, f"{exercise.name}: the answer cell starts unanswered (answer = ...)"
+    solutions = [c for c in nb.cells if c.cell_type == "code" and (
+        "solution" in c.metadata.get("tags", []) or f'solution("{exercise.name}")' in c.source)]
+    assert not solutions, f"{exercise.notebook}: a code cell runs the solution of {exercise.name} under Run All"
+    offered = [c for c in nb.cells if c.cell_type == "markdown" and f'solution("{exercise.name}")' in c.source]
+    assert offered and all(c.source.lstrip().startswith("<details>") for c in offered), (
+        f"{exercise.notebook}: a collapsed <details> block should say how to see {exercise.name}'s worked "
+        "solution (ml.exercises.solution(...))")
+
+
+def test_the_answer_cells_run_as_committed_show_only_not_attempted():
+    for exercise in ALL:
+        verdict = exercises.check(exercise.name, ...)
+        assert "Not attempted yet" in verdict._repr_html_() and "Right" not in str(verdict)
+
+
+def test_feedback_names_no_python_exception_and_says_its_verdict_once():
+    for exercise in ALL:
+        for answer in (*exercise.wrong_answers, *UNREADABLE):
+            message = exercises.check(exercise.name, answer).message
+            assert not re.search(r"\b[A-Z]\w*(Error|Exception)\b", message), f"{exercise.name}: {message}"
+            assert not re.match(r"(?i)\s*(not yet|right)\b", message), f"{exercise.name}: says its verdict twice"
+
+
+def test_a_name_that_is_not_text_gets_words():
+    verdict = exercises.check(["P_by_hand"], 1.0)
+    assert verdict.correct is False and "name as text" in verdict.message
+    assert exercises.solution(42).verdict.correct is False
 
 
 def test_unknown_exercise_is_named_not_raised():

@@ -3,13 +3,13 @@
 The examples come from the hypothesis profile loaded in conftest.py (derandomized under CI).
 """
 
-import os
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import mrac_lesson
+from mrac_lesson import flags
 from conftest import cumulative_simpson, finite_difference_V_dot
 
 T_FINAL = 3.0
@@ -91,8 +91,8 @@ def test_reversed_sign_leaves_the_mixed_term_2_bp(params):
 
 
 def test_the_ci_profile_is_derandomized():
-    """Under CI (CI=true, as .ci/run sets it) the examples are the same on every run; elsewhere they vary."""
-    in_ci = os.environ.get("CI") == "true"
+    """Under CI (CI set to anything but empty, 0, false, no or off) the examples are the same on every run; elsewhere they vary."""
+    in_ci = flags.in_ci()
     assert settings.default.derandomize is in_ci
     assert SETTINGS.derandomize is in_ci and SETTINGS.max_examples == 40
     if in_ci:

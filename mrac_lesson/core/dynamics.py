@@ -443,23 +443,31 @@ def _cached_on_disk(kernel) -> bool:
         return False
 
 
+def _notice(text: str) -> None:
+    """One line of progress: on stderr, except in a Jupyter kernel, where stderr reads as an error and stdout is used."""
+    in_kernel = type(sys.stderr).__module__.startswith("ipykernel")
+    print(text, file=sys.stdout if in_kernel else sys.stderr, flush=True)
+
+
 def announce_compile(kernel, what: str):
     """Call before a kernel's first use in a process: says in one line when compiling starts and how long it took.
 
     Returns a function to call once the kernel has run. Numba compiles on the
     first call in a new environment (about 2-6 s) and loads from its cache
-    afterwards, silently.
+    afterwards, silently. Where no cache folder is writable (``numba_cache.CACHE``
+    is False) every new process compiles, and the line says so.
     """
     if kernel.signatures:
         return lambda: None
     cached = _cached_on_disk(kernel)
     if not cached:
-        print(f"mrac_lesson: compiling {what} (first use in this environment, a few seconds; cached afterwards)",
-              file=sys.stderr, flush=True)
+        later = ("cached afterwards" if numba_cache.CACHE else
+                 "no cache folder is writable, so each new process compiles again")
+        _notice(f"mrac_lesson: compiling {what} (first use in this environment, a few seconds; {later})")
     start = time.perf_counter()
 
     def done():
         elapsed = time.perf_counter() - start
         if not cached or elapsed > 2.5:  # a cache load takes about a second; more means it compiled
-            print(f"mrac_lesson: {what} ready in {elapsed:.1f} s", file=sys.stderr, flush=True)
+            _notice(f"mrac_lesson: {what} ready in {elapsed:.1f} s")
     return done

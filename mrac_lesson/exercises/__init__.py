@@ -12,22 +12,33 @@ left as ``...`` is "not attempted yet" and fails nothing. Each notebook's
 exercises live in a module of this package named after the notebook
 (``ex03_adaptive_law_and_proof`` for ``03_adaptive_law_and_proof``); each
 exercise carries typical wrong answers, which the tests feed to its checker,
-and a worked solution sits in a hidden cell of the notebook that asserts the
-checker accepts it.
+and a worked solution, a function of that module that computes the answer.
+The solution is shown only when the reader asks for it::
+
+    ml.exercises.solution("P_by_hand")             # the code, its answer, and the checker's verdict on it
+
+so running every cell of a notebook gives no answer away; the tests run every
+solution through its checker. :func:`reveal` does the same for a prediction
+prompt: a run's figure is shown once the reader has written a prediction
+(:mod:`mrac_lesson.exercises.predictions`).
 """
 
 from __future__ import annotations
 
 import html
+import inspect
+import re
+import textwrap
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from ..core.validation import short_repr
+from .predictions import reveal
 
-__all__ = ["Exercise", "Verdict", "check", "register", "exercises", "read_numbers", "read_number", "EXERCISES",
-           "NOT_ATTEMPTED"]
+__all__ = ["Exercise", "Verdict", "Solution", "check", "solution", "reveal", "register", "exercises", "read_numbers",
+           "read_number", "EXERCISES", "NOT_ATTEMPTED"]
 
 #: What a reader leaves in the answer cell before trying.
 NOT_ATTEMPTED = Ellipsis
@@ -84,6 +95,9 @@ class Exercise:
         tests assert that the checker rejects every one, and there must be at least two.
     hint : str
         Said with a wrong answer that the checker could not read.
+    solution : callable
+        ``solution() -> answer``: the worked solution, a function of the exercise's module whose code is
+        what :func:`solution` shows the reader (so it computes the answer in the steps a reader would take).
     """
 
     name: str
@@ -93,6 +107,7 @@ class Exercise:
     checker: Callable = field(repr=False)
     wrong_answers: tuple = field(repr=False)
     hint: str = ""
+    solution: Callable | None = field(default=None, repr=False)
 
 
 EXERCISES: dict[str, Exercise] = {}
@@ -115,20 +130,82 @@ def exercises(notebook: str | None = None) -> list[Exercise]:
     return [e for e in EXERCISES.values() if notebook is None or e.notebook.startswith(notebook)]
 
 
+#: A checker's message that begins with the verdict's own word ("not yet: ...") would say it twice.
+_VERDICT_WORD = re.compile(r"^\s*(not yet|right|correct|wrong)\b[\s:,.;!-]*", re.IGNORECASE)
+
+
+def _unknown(name) -> Verdict | None:
+    """A verdict for a name that is no exercise (or not a name at all), else None."""
+    if isinstance(name, str) and name in EXERCISES:
+        return None
+    known = ", ".join(sorted(EXERCISES))
+    if not isinstance(name, str):
+        return Verdict(short_repr(name), False, f"give the exercise's name as text in quotes, for instance "
+                                                f"check(\"P_by_hand\", answer); the exercises are: {known}")
+    return Verdict(name, False, f"there is no exercise called {short_repr(name)}; the exercises are: {known}")
+
+
+def _in_words(message: str, capital: bool = True) -> str:
+    """A checker's message without a leading verdict word (the verdict says it), capitalised or as written."""
+    message = _VERDICT_WORD.sub("", str(message), count=1)
+    return message[:1].upper() + message[1:] if capital else message
+
+
 def check(name: str, answer) -> Verdict:
     """Check ``answer`` to the exercise ``name``; never raises for a wrong or unreadable answer."""
-    if name not in EXERCISES:
-        known = ", ".join(sorted(EXERCISES))
-        return Verdict(str(name), False, f"there is no exercise called {name!r}; the exercises are: {known}")
+    unknown = _unknown(name)
+    if unknown is not None:
+        return unknown
     exercise = EXERCISES[name]
     if answer is NOT_ATTEMPTED:
         return Verdict(name, None, f"replace the ... with your answer. Task: {exercise.prompt}")
     try:
         correct, message = exercise.checker(answer)
-    except Exception as exc:  # a reader's answer may be anything: say what could not be read
+    except Exception as exc:  # a reader's answer may be anything: say what could not be read, in words
         hint = f" Hint: {exercise.hint}" if exercise.hint else ""
-        return Verdict(name, False, f"your answer could not be checked ({type(exc).__name__}: {exc}).{hint}")
-    return Verdict(name, bool(correct), message)
+        said = _in_words(str(exc), capital=False) or "it is not in the form the exercise asks for"
+        return Verdict(name, False, f"your answer could not be read: {said.rstrip('.')}.{hint}")
+    return Verdict(name, bool(correct), _in_words(message))
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A worked solution, shown on request by :func:`solution`: its code, its answer and the checker's verdict."""
+
+    name: str
+    code: str
+    answer: object = field(repr=False)
+    verdict: Verdict
+
+    def __str__(self) -> str:
+        return (f"Worked solution of {self.name}:\n\n{textwrap.indent(self.code, '    ')}\n\n"
+                f"Its answer: {short_repr(self.answer)}\n{self.verdict}")
+
+    def _repr_html_(self) -> str:
+        return (f"<div><b>Worked solution of <code>{html.escape(self.name)}</code></b>"
+                f"<pre style='margin:4px 0'>{html.escape(self.code)}</pre>"
+                f"<div>Its answer: <code>{html.escape(short_repr(self.answer))}</code></div>"
+                f"{self.verdict._repr_html_()}</div>")
+
+    def _repr_pretty_(self, printer, cycle):
+        printer.text(str(self))
+
+
+def solution(name: str) -> Solution:
+    """The worked solution of exercise ``name``: its code, the answer it computes and the checker's verdict.
+
+    Call it only after trying: it gives the answer away. It runs the solution's code (a function of the
+    exercise's module) and checks the answer with the same checker as the reader's own.
+    """
+    unknown = _unknown(name)
+    if unknown is not None:
+        return Solution(unknown.name, "", None, unknown)
+    exercise = EXERCISES[name]
+    if exercise.solution is None:
+        return Solution(name, "", None, Verdict(name, False, "this exercise has no worked solution yet"))
+    code = textwrap.dedent(inspect.getsource(exercise.solution)).strip()
+    answer = exercise.solution()
+    return Solution(name, code, answer, check(name, answer))
 
 
 def read_numbers(answer, shape, what: str) -> np.ndarray:

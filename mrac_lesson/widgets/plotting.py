@@ -10,10 +10,12 @@ objects (for the command line).
 
 from __future__ import annotations
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
 __all__ = [
+    "PROJECTOR_STYLE",
     "TIME_LABEL",
     "plot_tracking",
     "parameter_labels",
@@ -25,6 +27,16 @@ __all__ = [
     "plot_error_norm",
     "lesson_figures",
 ]
+
+#: Sizes legible on a 1280 x 720 projector: text at 12-14 pt for a figure shown at 100 dpi, thicker lines.
+#: A notebook sets it once, at the top (``plt.style.use(ml.plotting.PROJECTOR_STYLE)``); the package's own
+#: figures (the command line's, the explorer's) are drawn under it too.
+PROJECTOR_STYLE = {
+    "figure.figsize": (9.0, 4.5), "figure.dpi": 100, "savefig.dpi": 150, "figure.constrained_layout.use": True,
+    "font.size": 13, "axes.titlesize": 14, "axes.labelsize": 13, "legend.fontsize": 12,
+    "xtick.labelsize": 12, "ytick.labelsize": 12, "lines.linewidth": 2.0, "axes.grid": True, "grid.alpha": 0.4,
+    "legend.framealpha": 0.9,
+}
 
 TIME_LABEL = "time t (s)"
 STATE_UNITS = "(state units)"
@@ -38,7 +50,7 @@ def _finish(ax, ylabel, title=None, legend="best"):
         ax.set_title(title)
     ax.grid(True, alpha=0.4)
     if legend:
-        ax.legend(loc=legend, fontsize="small")
+        ax.legend(loc=legend)
 
 
 def plot_tracking(ax, result, states=0, legend="best"):
@@ -124,8 +136,11 @@ def lesson_figures(result, dpi: int = 100):
     Returns ``(fig_tracking, fig_parameters)``, :class:`~matplotlib.figure.Figure`
     objects that are not registered with pyplot.
     """
-    fig_tracking = Figure(figsize=(7, 4), dpi=dpi, layout="constrained")
-    plot_tracking(fig_tracking.add_subplot(), result)
-    fig_parameters = Figure(figsize=(7, 4), dpi=dpi, layout="constrained")
-    plot_parameters(fig_parameters.add_subplot(), result)
+    with matplotlib.rc_context(PROJECTOR_STYLE):
+        fig_tracking = Figure(figsize=(9, 4.5), dpi=dpi)
+        plot_tracking(fig_tracking.add_subplot(), result)
+        fig_parameters = Figure(figsize=(9, 4.5), dpi=dpi)
+        # the legend beside the axes: inside, it would cover a dashed theta* line
+        plot_parameters(fig_parameters.add_subplot(), result, legend=None)
+        fig_parameters.axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig_tracking, fig_parameters
