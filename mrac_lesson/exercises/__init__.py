@@ -219,6 +219,8 @@ def read_numbers(answer, shape, what: str) -> np.ndarray:
         arr = np.asarray(answer, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"expected {what}, got {short_repr(answer)}") from None
+    if len(shape) == 1 and arr.shape in ((shape[0], 1), (1, shape[0])):
+        arr = arr.ravel()  # a column (or a one-row matrix) where a vector is meant is the same answer
     if arr.shape != shape:
         raise ValueError(f"expected {what} (shape {shape}), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
