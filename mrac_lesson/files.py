@@ -2,11 +2,15 @@
 
 Every output of the package (the CSV, the figures, a student's copy of the
 notebooks, the reading copy, the browser tests' latency tables) goes through
-:func:`atomic_output`: the data go to a hidden temporary file in the target's
-folder and are renamed over the target only once they are complete. A failed or
-interrupted write (full disk, file-size limit, Ctrl-C) leaves the previous file
-at that path untouched, and two writers of the same path leave one complete
-file, the one renamed last.
+:func:`atomic_output`. Where whole-or-nothing makes sense, a regular file or a
+path that does not exist yet, the data go to a hidden temporary file in the
+target's folder and are renamed over the target only once they are complete: a
+failed or interrupted write (full disk, file-size limit, Ctrl-C) leaves the
+previous file at that path untouched, and two writers of the same path leave one
+complete file, the one renamed last. Anything else at the path (a named pipe, a
+terminal, a device such as ``/dev/null`` or ``/dev/full``, ``/dev/stdout``) is
+written directly, as ``open`` would, never replaced by a file, and a write that
+fails there (``/dev/full``: no space) raises. ``-`` is standard output.
 
 This module needs only the standard library, so that copying the notebooks
 (:mod:`mrac_lesson.classroom`) imports no numeric code.
@@ -21,7 +25,10 @@ import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_output", "write_atomically", "new_file_mode", "fsync_dir"]
+__all__ = ["atomic_output", "write_atomically", "new_file_mode", "fsync_dir", "STDOUT"]
+
+#: The path that means standard output, as in most command-line tools.
+STDOUT = "-"
 
 
 def new_file_mode(target: Path | None = None) -> int:
@@ -92,7 +99,13 @@ def atomic_output(path, mode: str = "w", encoding: str | None = "utf-8", *, foll
     """
     if mode not in ("w", "wt", "wb"):
         raise ValueError(f"atomic_output: mode must be 'w' or 'wb', not {mode!r}")
+    if str(path) in (STDOUT, "/dev/stdout"):  # the stream itself: reopening it may be refused to another user
+        yield from _to_stdout(mode)
+        return
     path = Path(path)
+    if follow_symlinks and _is_special(path):
+        yield from _directly(path, mode, encoding)
+        return
     target = Path(os.path.realpath(path)) if follow_symlinks and path.is_symlink() else path
     if target.is_dir() and not target.is_symlink():
         raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
@@ -121,6 +134,35 @@ def atomic_output(path, mode: str = "w", encoding: str | None = "utf-8", *, foll
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
     fsync_dir(folder)
+
+
+def _is_special(path: Path) -> bool:
+    """True when something other than a regular file or a folder sits at ``path`` (links followed)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+def _to_stdout(mode: str):
+    import sys
+
+    stream = sys.stdout.buffer if "b" in mode else sys.stdout
+    yield stream
+    stream.flush()
+
+
+def _directly(path: Path, mode: str, encoding):
+    """Write to a pipe, a terminal or a device as it is; a failed write or flush raises, naming ``path``."""
+    try:
+        fh = open(path, "wb") if "b" in mode else open(path, "w", encoding=encoding, newline="")
+        with fh:
+            yield fh
+            fh.flush()
+    except OSError as exc:
+        exc.filename = str(path)
+        raise
 
 
 def write_atomically(path, data, **options) -> Path:

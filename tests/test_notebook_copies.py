@@ -243,3 +243,27 @@ def test_copying_the_notebooks_imports_no_numeric_code(tmp_path):
              "assert code == 0 and not heavy, (code, heavy)\n")
     reply = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
     assert reply.returncode == 0, reply.stderr
+
+
+def test_a_linked_folder_inside_dest_is_not_followed_out_of_it(suite, tmp_path, capsys):
+    dest, elsewhere = tmp_path / "s", tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert run(["notebooks", str(dest)], capsys)[0] == EXIT_OK
+    for image in (dest / "images").iterdir():
+        image.unlink()
+    (dest / "images").rmdir()
+    (dest / "images").symlink_to(elsewhere, target_is_directory=True)
+    code, _, err = run(["notebooks", str(dest)], capsys)
+    assert code == EXIT_REFUSED and "symbolic link" in err and "--force" in err, err
+    assert not any(elsewhere.iterdir()), "nothing may be written through the link"
+    code, _, _ = run(["notebooks", str(dest), "--force"], capsys)
+    assert code == EXIT_OK and not (dest / "images").is_symlink() and (dest / "images" / "explorer_app.png").is_file()
+    assert not any(elsewhere.iterdir()), "the forced copy replaces the link, never writes where it pointed"
+
+
+def test_an_empty_dest_is_bad_input_not_the_current_folder(suite, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for argv in (["notebooks", ""], ["notebooks", "  "], ["notebooks", "", "--list"]):
+        code, _, err = run(argv, capsys)
+        assert code == EXIT_BAD_INPUT and "empty" in err, (argv, err)
+    assert not (tmp_path / "00_index.ipynb").exists()

@@ -136,7 +136,9 @@ class CopyPlan:
 
 
 def _check_dest(dest: Path) -> None:
-    """Refuse a DEST that is a file, sits under a file, or cannot be written."""
+    """Refuse a DEST that is empty, a file, sits under a file, or cannot be written."""
+    if not str(dest).strip():
+        raise CopyRefused(["DEST is empty: name the folder to copy into, for instance ~/mrac-lesson"])
     if dest.exists() and not dest.is_dir():
         raise CopyRefused([f"{dest}: is a file, not a folder (name a folder to copy the notebooks into)"])
     probe = dest
@@ -151,8 +153,26 @@ def _check_dest(dest: Path) -> None:
                            "choose a folder of your own, for instance ~/mrac-lesson"])
 
 
+def _linked_folder(dest: Path, rel: str) -> Path | None:
+    """The first folder between ``dest`` and ``dest / rel`` that is a symbolic link (writing through it would
+    put the file outside ``dest``), or None."""
+    here = dest
+    for part in Path(rel).parts[:-1]:
+        here = here / part
+        if here.is_symlink():
+            return here
+    return None
+
+
 def plan_copy(dest, source=None) -> CopyPlan:
-    """Look at ``dest`` and decide, without writing anything, what a copy would do."""
+    """Look at ``dest`` and decide, without writing anything, what a copy would do.
+
+    A file whose folder inside ``dest`` is a symbolic link counts as the student's (``changed``): the copy
+    never writes through a link out of ``dest``; a forced copy replaces the link (not what it points to)
+    by a folder of its own.
+    """
+    if not str(dest).strip():
+        raise CopyRefused(["DEST is empty: name the folder to copy into, for instance ~/mrac-lesson"])
     dest = Path(dest).expanduser()
     source = notebook_source() if source is None else Path(source)
     _check_dest(dest)
@@ -161,7 +181,9 @@ def plan_copy(dest, source=None) -> CopyPlan:
     for rel in shipped_files(source):
         plan.hashes[rel] = theirs = _sha256(source / rel)
         target = dest / rel
-        if not os.path.lexists(target):
+        if _linked_folder(dest, rel) is not None:
+            plan.changed.append(rel)
+        elif not os.path.lexists(target):
             plan.new.append(rel)
         elif target.is_symlink() or not target.is_file():
             plan.changed.append(rel)
@@ -174,6 +196,15 @@ def plan_copy(dest, source=None) -> CopyPlan:
             else:
                 plan.changed.append(rel)
     return plan
+
+
+def _refusal(dest: Path, rel: str) -> str:
+    link = _linked_folder(dest, rel)
+    if link is not None:
+        return (f"{dest / rel}: its folder {link} is a symbolic link (to {os.readlink(link)}), which the copy does "
+                "not follow out of the destination; kept; rerun with --force to replace the link by a folder")
+    return (f"{dest / rel}: changed since it was copied (or not copied by mrac-lesson); kept; rerun with --force "
+            "to replace it with the suite's")
 
 
 def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
@@ -203,9 +234,7 @@ def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
     """
     plan = plan_copy(dest, source)
     if plan.changed and not force:
-        raise CopyRefused([f"{plan.dest / rel}: changed since it was copied (or not copied by mrac-lesson); "
-                           "kept; rerun with --force to replace it with the suite's" for rel in plan.changed],
-                          students_changes=True)
+        raise CopyRefused([_refusal(plan.dest, rel) for rel in plan.changed], students_changes=True)
     dest = plan.dest
     writes = plan.to_write + (plan.changed if force else [])
     mode = new_file_mode()
@@ -213,6 +242,9 @@ def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
         dest.mkdir(parents=True, exist_ok=True)
         for rel in sorted(writes):
             target = dest / rel
+            link = _linked_folder(dest, rel)
+            if link is not None:  # only with force: the link goes, a folder of the copy's own takes its place
+                link.unlink()
             target.parent.mkdir(parents=True, exist_ok=True)
             data = (plan.source / rel).read_bytes()
             write_atomically(target, data, follow_symlinks=False, permissions=mode)
