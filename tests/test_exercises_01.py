@@ -1,5 +1,8 @@
-"""The exercises of notebook 01 (mrac_lesson/exercises/ex01_high_frequency_gain.py): right answers pass, typical
-wrong answers fail with a message a student can act on, unreadable answers give a message, not a traceback."""
+"""The exercises of notebook 01 (mrac_lesson/exercises/ex01_high_frequency_gain.py): right answers pass (also written
+as a column or a one-row matrix), typical wrong answers fail with a message a student can act on, unreadable answers
+give a message, not a traceback, and the worked solutions are the module's own functions."""
+
+import re
 
 import numpy as np
 import pytest
@@ -11,29 +14,38 @@ NAMES = ["kp_rho_factored", "classify_gain_sets", "all_pole_realization", "step_
          "stable_plant_signs_differ"]
 
 RIGHT = {
-    "kp_rho_factored": [(-3.0, 2), [-3, 2], np.array([-3.0, 2.0]), (-3.0 + 1e-9, 2)],
+    "kp_rho_factored": [(-3.0, 2), [-3, 2], np.array([-3.0, 2.0]), (-3.0 + 1e-9, 2),
+                        np.array([[-3.0], [2.0]]), np.array([[-3.0, 2.0]]), [[-3.0], [2]]],   # a column, a row
     "classify_gain_sets": [["B+", "B-", "neither", "neither", "B+"],
                            ("b+", " B- ", "none", "not sign-definite", "+"),
-                           [1, -1, 0, 0, 1]],
-    "all_pole_realization": [((4.0, 5.0, 3.0), -2.0), (np.array([4, 5, 3]), -2), ([4.0, 5.0, 3.0], np.float64(-2.0))],
-    "step_initial_direction": [(-1, 1, 1), ("down", 1, "up"), (-1.0, 1.0, +1.0)],
+                           [1, -1, 0, 0, 1],
+                           ("B_+", "B_-", "neither", "neither", "B_+"),
+                           np.array(["B+", "B-", "neither", "neither", "B+"]).reshape(5, 1)],
+    "all_pole_realization": [((4.0, 5.0, 3.0), -2.0), (np.array([4, 5, 3]), -2), ([4.0, 5.0, 3.0], np.float64(-2.0)),
+                             (np.array([[4.0], [5.0], [3.0]]), -2.0), (np.array([[4.0, 5.0, 3.0]]), [-2.0])],
+    "step_initial_direction": [(-1, 1, 1), ("down", 1, "up"), (-1.0, 1.0, +1.0), np.array([[-1], [1], [1]])],
     "stable_plant_signs_differ": [
         ([-1.0, 2.0], [1.0, 3.0, 2.0]),                    # the notebook's example
         ([-1.0, 3.0], [1.0, 2.0, 1.0]),                    # (-s + 3)/(s + 1)^2
         ([1.0, -1.0], [1.0, 2.0]),                         # biproper: (s - 1)/(s + 2), rho = 0
         (np.poly([1.0, 2.0, 3.0]), np.poly([-1.0, -2.0, -3.0, -4.0])),  # three positive zeros
         ([0.0, -1.0, 2.0], [0.0, 1.0, 3.0, 2.0]),          # leading zeros are ignored
+        (np.array([[-1.0], [3.0]]), np.array([[1.0, 2.0, 1.0]])),  # a column and a row
     ],
 }
 
 #: (exercise, wrong answer, words the message must contain)
 WRONG = [
-    ("kp_rho_factored", (3.0, 2), "rho is right but k_p has the wrong sign: the leading coefficient of the numerator is -3"),
+    ("kp_rho_factored", (3.0, 2), "rho is right, but k_p has the wrong sign: the leading coefficient of the numerator is -3"),
     ("kp_rho_factored", (0.3, 2), "you gave the DC gain G(0)"),
     ("kp_rho_factored", (-0.3, 2), "you gave the DC gain G(0)"),
     ("kp_rho_factored", (-3.0, 3), "degree of the denominator alone"),
     ("kp_rho_factored", (-3.0, 1), "deg D - deg N"),
     ("kp_rho_factored", (-3.0, 2.5), "whole number"),
+    ("kp_rho_factored", (2, -3.0), "in the other order"),
+    ("kp_rho_factored", (-1 / 3, 2), "upside down"),
+    ("kp_rho_factored", (-3.0, -2), "not deg N - deg D"),
+    ("kp_rho_factored", (3.0, 3), "two things to fix"),
     ("classify_gain_sets", ["B+", "B-", "neither", "B+", "B+"], "interval 4, [0, 3]"),
     ("classify_gain_sets", ["B+", "B-", "B+", "B+", "B+"], "negative and positive gains"),
     ("classify_gain_sets", ["B-", "B+", "neither", "neither", "B+"], "every gain in it is positive"),
@@ -44,10 +56,13 @@ WRONG = [
     ("all_pole_realization", ((8.0, 10.0, 6.0), -4.0), "leading coefficient 2"),
     ("all_pole_realization", ((-4.0, -5.0, -3.0), -2.0), "last row of A_p"),
     ("all_pole_realization", ((4.0, 5.0), -2.0), "3 entries"),
+    ("all_pole_realization", ((1.0, 3.0, 5.0, 4.0), -2.0), "leave out the leading 1"),
+    ("all_pole_realization", ((4.0, 5.0, 3.0, 1.0), -2.0), "leave out the leading 1"),
     ("step_initial_direction", (1, 1, 1), "not the DC gain"),
     ("step_initial_direction", (-1, 3, 1), "plant's order"),
     ("step_initial_direction", (-1, 1, -1), "settles at G(0)"),
     ("step_initial_direction", (-1, 2, 1), "rho = deg D - deg N = 1"),
+    ("step_initial_direction", (-1, 0, 1), "y(0+) = 0"),
     ("stable_plant_signs_differ", ([-6.0], [2.0, 0.0, 0.0, 1.0]), "not stable"),
     ("stable_plant_signs_differ", ([-1.0, 0.5, 2.0], [4.0, 1.0, 1.0, 1.0]), "not stable"),
     ("stable_plant_signs_differ", ([1.0], [1.0, 0.0, 1.0]), "real part 0"),
@@ -75,13 +90,27 @@ def test_right_answers_are_accepted(name):
         assert verdict.message
 
 
-
-
 @pytest.mark.parametrize("name, answer, words", WRONG, ids=[f"{w[0]}-{i}" for i, w in enumerate(WRONG)])
 def test_wrong_answers_say_what_is_wrong(name, answer, words):
     verdict = ml.exercises.check(name, answer)
     assert verdict.correct is False
-    assert words in verdict.message, verdict.message
+    assert words.lower() in verdict.message.lower(), verdict.message
+
+
+def test_no_message_begins_with_a_symbol_the_capital_letter_changes():
+    # check() capitalises a message's first letter: a message that began with k_p, a, b or y would read K_p, A, ...
+    answers = [(name, answer) for name in NAMES for answer in RIGHT[name]] + [(w[0], w[1]) for w in WRONG]
+    for name, answer in answers:
+        message = ml.exercises.check(name, answer).message
+        assert not re.match(r"(K_p|A |B |Y[(^])", message), f"{name}: {message}"
+
+
+def test_the_worked_solutions_are_the_modules_functions_and_compute_the_answer():
+    for exercise in ml.exercises.exercises("01"):
+        assert exercise.solution is getattr(ex01, f"solve_{exercise.name}"), exercise.name
+        shown = ml.exercises.solution(exercise.name)
+        assert shown.code.startswith(f"def solve_{exercise.name}()"), shown.code.splitlines()[0]
+        assert shown.verdict.correct, f"{exercise.name}: {shown.verdict.message}"
 
 
 def test_the_exercise_plants_are_what_the_prompts_say():

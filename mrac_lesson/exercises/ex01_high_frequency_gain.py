@@ -16,16 +16,21 @@ Five exercises, from recall to transfer:
 Every expected value is computed by the package (:func:`~mrac_lesson.systems.high_frequency_gain`,
 :func:`~mrac_lesson.systems.relative_degree`, :func:`~mrac_lesson.systems.canonical_realization`,
 :class:`~mrac_lesson.systems.SignDefiniteSet`, :func:`~mrac_lesson.design.is_hurwitz`), never typed in.
-Polynomials are numpy-style coefficient lists, highest power first.
+Polynomials are numpy-style coefficient lists, highest power first; a column (or a one-row matrix) where a
+list is meant is read as the list. Each exercise's worked solution is a function of this module
+(``solve_<name>``), shown only on request by ``ml.exercises.solution(name)``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
+
 from ..core.design import is_hurwitz
 from ..core.errors import MRACInputError
 from ..core.systems import SignDefiniteSet, canonical_realization, companion_matrix, high_frequency_gain, relative_degree
+from ..core.validation import short_repr
 from . import Exercise, register
 
 NOTEBOOK = "01_high_frequency_gain"
@@ -39,31 +44,66 @@ def _close(x, y) -> bool:
 
 def _number(value, what: str) -> float:
     """One finite real number, or a ValueError saying what ``what`` should be."""
-    if isinstance(value, (str, bytes)) or value is None or isinstance(value, bool):
-        raise ValueError(f"{what} must be a number, got {value!r}")
-    array = np.asarray(value)
+    if isinstance(value, (str, bytes)) or value is None or isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{what} must be a number, got {short_repr(value)}")
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be one real number, got {short_repr(value)}") from None
     if array.size != 1 or np.iscomplexobj(array):
-        raise ValueError(f"{what} must be one real number, got {value!r}")
-    number = float(array.reshape(()))
+        raise ValueError(f"{what} must be one real number, got {short_repr(value)}")
+    try:
+        number = float(array.reshape(()).item())  # a sympy or fractions number is read as its value
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be one real number, got {short_repr(value)}") from None
     if not np.isfinite(number):
         raise ValueError(f"{what} must be finite, got {number!r}")
     return number
 
 
-def _pair(answer, names: str, example: str):
+def _flat(answer, n: int):
+    """``answer`` as a flat sequence when it is ``n`` numbers written as a column or a one-row matrix.
+
+    Anything else (a ragged pair such as ``(a, b)`` with a list inside, text, ...) is returned as given.
+    """
+    if isinstance(answer, (str, bytes, dict)):
+        return answer
+    try:
+        array = np.asarray(answer, dtype=float)
+    except (TypeError, ValueError):
+        return answer
+    if array.shape in ((n, 1), (1, n)):
+        return array.ravel()
+    return answer
+
+
+def _items(answer, n: int, names: str):
+    """The ``n`` items of an answer such as ``(k_p, rho)``, or a ValueError naming them (the hint gives an example)."""
+    answer = _flat(answer, n)
+    if isinstance(answer, (str, bytes, dict)) or not hasattr(answer, "__len__") or len(answer) != n:
+        raise ValueError(f"expected {names}; got {short_repr(answer)}")
+    return tuple(answer[k] for k in range(n))
+
+
+def _pair(answer, names: str):
     """The two items of a pair answer, or a ValueError naming the format."""
-    if isinstance(answer, (str, bytes, dict)) or not hasattr(answer, "__len__") or len(answer) != 2:
-        raise ValueError(f"give the pair {names}, e.g. {example}; got {answer!r}")
-    return answer[0], answer[1]
+    return _items(answer, 2, f"the pair {names}")
 
 
 def _poly(value, what: str) -> np.ndarray:
-    """A coefficient list (highest power first) of finite reals."""
-    if isinstance(value, (str, bytes)):
-        raise ValueError(f"{what} must be a list of coefficients such as [1.0, 3.0, 2.0], got {value!r}")
-    array = np.atleast_1d(np.asarray(value, dtype=float))
+    """A coefficient list (highest power first) of finite reals; a column or a one-row matrix is read as the list."""
+    if isinstance(value, (str, bytes)) or value is None:
+        raise ValueError(f"{what} must be a list of coefficients such as [1.0, 3.0, 2.0], got {short_repr(value)}")
+    try:
+        array = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a list of real coefficients such as [1.0, 3.0, 2.0], "
+                         f"got {short_repr(value)}") from None
+    if array.ndim == 2 and 1 in array.shape:
+        array = array.ravel()  # a column (or a one-row matrix) of coefficients is the same list
     if array.ndim != 1 or not np.all(np.isfinite(array)):
-        raise ValueError(f"{what} must be a flat list of finite coefficients, highest power first; got {value!r}")
+        raise ValueError(f"{what} must be a flat list of finite coefficients, highest power first; "
+                         f"got {short_repr(value)}")
     return array
 
 
@@ -80,7 +120,7 @@ FACTORED_TEXT = "G(s) = -3 (s - 1) / ((s + 2)(s^2 + 2 s + 5))"
 
 
 def _check_kp_rho(answer):
-    k_given, rho_given = _pair(answer, "(k_p, rho)", "(1.5, 1)")
+    k_given, rho_given = _pair(answer, "(k_p, rho)")
     k_given = _number(k_given, "k_p")
     rho_given = _number(rho_given, "rho")
     k_p = high_frequency_gain(FACTORED_NUM, FACTORED_DEN)
@@ -90,11 +130,17 @@ def _check_kp_rho(answer):
     lead_n = np.trim_zeros(FACTORED_NUM, "f")[0]
     k_ok, rho_ok = _close(k_given, k_p), rho_given == rho
     if k_ok and rho_ok:
-        return True, (f"k_p = {k_p:g} (the numerator's leading coefficient {lead_n:g} over the denominator's 1) "
-                      f"and rho = {deg_d} - {deg_n} = {rho}.")
+        return True, (f"the leading coefficients give k_p = {lead_n:g}/1 = {k_p:g} and the degrees give "
+                      f"rho = {deg_d} - {deg_n} = {rho}.")
+    if _close(rho_given, k_p) and k_given == rho:
+        return False, (f"the two are in the other order: the answer is the pair (k_p, rho), k_p first; you gave "
+                       f"rho = {k_given:g} first and k_p = {rho_given:g} second.")
     parts = []
     if not rho_ok:
-        if rho_given == deg_d:
+        if rho_given == -rho:
+            parts.append(f"rho is deg D - deg N = {deg_d} - {deg_n}, not deg N - deg D: it is never negative "
+                         "for a proper plant")
+        elif rho_given == deg_d:
             parts.append(f"{rho_given:g} is the degree of the denominator alone; rho is deg D - deg N = "
                          f"{deg_d} - {deg_n}")
         elif rho_given != round(rho_given) or rho_given < 0:
@@ -109,14 +155,25 @@ def _check_kp_rho(answer):
         elif _close(abs(k_given), abs(dc_gain)):
             parts.append(f"you gave the DC gain G(0) = {dc_gain:g}, not the high-frequency gain: k_p = "
                          "lim s^rho G(s) keeps the highest powers, not the constant terms")
+        elif k_given != 0.0 and _close(1.0 / k_given, k_p):
+            parts.append(f"the ratio is upside down: k_p is the numerator's leading coefficient over the "
+                         f"denominator's, {lead_n:g}/1, not 1/({lead_n:g})")
         else:
             parts.append("k_p is the ratio of the leading coefficients of the numerator and the denominator "
                          "once the factors are multiplied out")
     if rho_ok:
-        return False, "rho is right but " + parts[0] + "."
+        return False, "your rho is right, but " + parts[0] + "."
     if k_ok:
-        return False, "k_p is right but " + parts[0] + "."
-    return False, "; ".join(parts) + "."
+        return False, "your k_p is right, but " + parts[0] + "."
+    return False, "two things to fix: " + "; ".join(parts) + "."
+
+
+def solve_kp_rho_factored():
+    num = np.polymul([-3.0], [1.0, -1.0])          # -3 (s - 1) = -3 s + 3: degree 1, leading coefficient -3
+    den = np.polymul([1.0, 2.0], [1.0, 2.0, 5.0])  # (s + 2)(s^2 + 2 s + 5) = s^3 + 4 s^2 + 9 s + 10: degree 3
+    k_p = ml.high_frequency_gain(num, den)          # leading coefficients: -3 / 1
+    rho = ml.relative_degree(num, den)              # deg D - deg N = 3 - 1
+    return k_p, rho
 
 
 register(Exercise(
@@ -126,27 +183,30 @@ register(Exercise(
     prompt=(f"Give (k_p, rho) for {FACTORED_TEXT}: k_p exact or to at least 4 significant digits (relative "
             "error 1e-3 allowed), rho a whole number."),
     checker=_check_kp_rho,
-    wrong_answers=((3.0, 2), (0.3, 2), (-3.0, 3), (-3.0, 1), (-0.3, 3)),
+    wrong_answers=((3.0, 2), (0.3, 2), (-3.0, 3), (-3.0, 1), (-0.3, 3), (2, -3.0), (-1 / 3, 2), (-3.0, -2)),
     hint="answer with a pair of numbers, e.g. answer = (1.5, 1).",
+    solution=solve_kp_rho_factored,
 ))
 
 
 # --- 2. B+, B- or neither (apply) ------------------------------------------------------------------------
 
 GAIN_SETS = ((0.5, 4.0), (-3.0, -0.2), (-1.0, 2.0), (0.0, 3.0), (1.5, 1.5))
-_LABELS = {"b+": "B+", "+": "B+", "+1": "B+", "positive": "B+",
-           "b-": "B-", "-": "B-", "-1": "B-", "negative": "B-",
+_LABELS = {"b+": "B+", "+": "B+", "+1": "B+", "positive": "B+", "b_+": "B+", "b +": "B+", "bplus": "B+",
+           "b-": "B-", "-": "B-", "-1": "B-", "negative": "B-", "b_-": "B-", "b -": "B-", "bminus": "B-",
            "neither": "neither", "none": "neither", "no": "neither", "0": "neither",
            "not sign-definite": "neither", "not sign definite": "neither"}
 
 
 def _label_of(value) -> str:
-    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+    if isinstance(value, np.ndarray) and value.size == 1:
+        value = value.reshape(()).item()  # one entry of a column of labels
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_)):
         if value in (1, -1, 0):
             return {1: "B+", -1: "B-", 0: "neither"}[int(value)]
     if isinstance(value, str) and value.strip().lower() in _LABELS:
         return _LABELS[value.strip().lower()]
-    raise ValueError(f"each label must be 'B+', 'B-' or 'neither', got {value!r}")
+    raise ValueError(f"each label must be 'B+', 'B-' or 'neither', got {short_repr(value)}")
 
 
 def _expected_label(lo, hi) -> str:
@@ -172,6 +232,8 @@ def _why(lo, hi, label) -> str:
 def _check_gain_sets(answer):
     if isinstance(answer, (str, bytes, dict)) or not hasattr(answer, "__len__"):
         raise ValueError(f"give a list of {len(GAIN_SETS)} labels, one per interval")
+    if isinstance(answer, np.ndarray) and answer.ndim == 2 and 1 in answer.shape:
+        answer = answer.ravel()  # a column (or a one-row matrix) of labels is the same list
     if len(answer) != len(GAIN_SETS):
         return False, f"give one label per interval: {len(GAIN_SETS)} labels, got {len(answer)}."
     given = [_label_of(v) for v in answer]
@@ -181,9 +243,22 @@ def _check_gain_sets(answer):
         if label != expected:
             wrong.append(f"interval {k}, [{lo:g}, {hi:g}], is not '{label}': {_why(lo, hi, expected)}")
     if wrong:
-        return False, f"{len(GAIN_SETS) - len(wrong)} of {len(GAIN_SETS)} right. " + "; ".join(wrong) + "."
+        said = "; ".join(wrong)
+        return False, f"{len(GAIN_SETS) - len(wrong)} of {len(GAIN_SETS)} right. {said[:1].upper()}{said[1:]}."
     return True, ("all five right: a set is sign-definite when all its gains share one strict sign "
                   "(zero excluded), and only then does the controller know s_b.")
+
+
+def solve_classify_gain_sets():
+    labels = []
+    for b_lo, b_hi in [(0.5, 4.0), (-3.0, -0.2), (-1.0, 2.0), (0.0, 3.0), (1.5, 1.5)]:
+        if b_lo > 0:            # every gain positive (b_lo <= b_hi): one point is allowed
+            labels.append("B+")
+        elif b_hi < 0:          # every gain negative
+            labels.append("B-")
+        else:                   # holds b = 0 or gains of both signs: no single s_b
+            labels.append("neither")
+    return labels
 
 
 register(Exercise(
@@ -200,6 +275,7 @@ register(Exercise(
                    ["B+", "B-", "neither", "neither", "neither"],
                    ["B+", "B-", "neither"]),
     hint="answer with a list of five strings, e.g. answer = ['B-', 'neither', 'B+', 'B+', 'B-'] (the format, not the answer).",
+    solution=solve_classify_gain_sets,
 ))
 
 
@@ -212,15 +288,20 @@ ALL_POLE_TEXT = "G(s) = -4 / (2 s^3 + 6 s^2 + 10 s + 8)"
 
 
 def _check_all_pole(answer):
-    a_given, b_given = _pair(answer, "(a, b)", "((1.0, 1.2), 2.0)")
+    a_given, b_given = _pair(answer, "(a, b)")
     a_given = _poly(a_given, "a")
     b_given = _number(b_given, "b")
     a, b = canonical_realization(ALL_POLE_NUM, ALL_POLE_DEN)
     d0 = ALL_POLE_DEN[0]
     n = a.size
     parts = []
-    if a_given.size != n:
-        parts.append(f"a has one entry per state: {n} entries (a_1, ..., a_{n}), you gave {a_given.size}")
+    monic = np.concatenate(([1.0], a[::-1]))  # s^n + a_n s^(n-1) + ... + a_1, highest power first
+    if a_given.size == n + 1 and (np.allclose(a_given, monic, rtol=RTOL, atol=RTOL)
+                                  or np.allclose(a_given, monic[::-1], rtol=RTOL, atol=RTOL)):
+        parts.append(f"leave out the leading 1 of s^{n}: a holds the {n} other coefficients of the monic "
+                     "denominator, constant term first (a_1 multiplies x_1)")
+    elif a_given.size != n:
+        parts.append(f"your a needs one entry per state: {n} entries (a_1, ..., a_{n}), you gave {a_given.size}")
     elif not np.allclose(a_given, a, rtol=RTOL, atol=RTOL):
         if np.allclose(a_given, a[::-1], rtol=RTOL, atol=RTOL):
             parts.append("your a is in the reverse order: a_1 multiplies x_1, so it is the constant term of "
@@ -233,22 +314,30 @@ def _check_all_pole(answer):
                                                                             rtol=RTOL, atol=RTOL):
             parts.append("you gave the last row of A_p; a is its negative (the last row is [-a_1, ..., -a_n])")
         else:
-            parts.append(f"a holds the coefficients of the monic denominator s^{n} + a_{n} s^{n - 1} + ... + a_1, "
-                         "constant term first")
+            parts.append(f"your a should hold the coefficients of the monic denominator s^{n} + a_{n} s^{n - 1} "
+                         "+ ... + a_1, constant term first")
     if not _close(b_given, b):
         if _close(b_given, -b):
-            parts.append(f"b has the wrong sign: b = {ALL_POLE_NUM[0]:g}/{d0:g} = {b:g}, and its sign is the "
-                         "control direction")
+            parts.append(f"your b has the wrong sign: b = {ALL_POLE_NUM[0]:g}/{d0:g} = {b:g}, and its sign is "
+                         "the control direction")
         elif _close(abs(b_given), abs(b) * d0):
-            parts.append(f"divide the numerator by the denominator's leading coefficient too: b = k/d_0 = "
+            parts.append(f"divide the numerator by the denominator's leading coefficient too: b = "
                          f"{ALL_POLE_NUM[0]:g}/{d0:g}")
         else:
-            parts.append("b is the numerator constant over the denominator's leading coefficient, b = k/d_0")
+            parts.append("your b should be the numerator constant over the denominator's leading coefficient")
     if parts:
         return False, "; ".join(parts) + "."
-    return True, (f"a = {tuple(float(v) for v in a)}, b = {b:g}: the last row of A_p is "
-                  f"{tuple(float(-v) for v in a)} and b = k/d_0 = k_p, because the plant has no zeros and the "
-                  "output is x_1.")
+    return True, (f"the realization is a = {tuple(float(v) for v in a)}, b = {b:g}: the last row of A_p is "
+                  f"{tuple(float(-v) for v in a)} and b = {ALL_POLE_NUM[0]:g}/{d0:g} = k_p, because the plant has "
+                  "no zeros and the output is x_1.")
+
+
+def solve_all_pole_realization():
+    num, den = np.array([-4.0]), np.array([2.0, 6.0, 10.0, 8.0])
+    monic = den / den[0]        # s^3 + 3 s^2 + 5 s + 4, after dividing by the leading 2
+    a = monic[1:][::-1]         # (a_1, a_2, a_3) = (4, 5, 3): a_1, the constant term, multiplies x_1 = y
+    b = num[0] / den[0]         # -4 / 2 = -2; no zeros and output x_1, so b is k_p
+    return a.tolist(), float(b)
 
 
 register(Exercise(
@@ -260,8 +349,9 @@ register(Exercise(
             "significant digits (relative error 1e-3 allowed)."),
     checker=_check_all_pole,
     wrong_answers=(((3.0, 5.0, 4.0), -2.0), ((4.0, 5.0, 3.0), 2.0), ((8.0, 10.0, 6.0), -4.0),
-                   ((-4.0, -5.0, -3.0), -2.0), ((4.0, 5.0), -2.0)),
+                   ((-4.0, -5.0, -3.0), -2.0), ((4.0, 5.0), -2.0), ((1.0, 3.0, 5.0, 4.0), -2.0)),
     hint="answer with a pair (a, b), e.g. answer = ((1.0, 1.2), 2.0) for 2 / (s^2 + 1.2 s + 1).",
+    solution=solve_all_pole_realization,
 ))
 
 
@@ -294,10 +384,7 @@ def _stable(den) -> bool:
 
 
 def _check_initial_direction(answer):
-    if isinstance(answer, (str, bytes, dict)) or not hasattr(answer, "__len__") or len(answer) != 3:
-        raise ValueError(f"give three items (first move, derivative order, settles), e.g. (+1, 2, -1); "
-                         f"got {answer!r}")
-    first, order, settles = answer
+    first, order, settles = _items(answer, 3, "three items (first move, derivative order, settles)")
     first = _direction(first, "the first move")
     order = _number(order, "the derivative order")
     settles = _direction(settles, "the settling direction")
@@ -317,28 +404,41 @@ def _check_initial_direction(answer):
         if order == n:
             parts.append(f"the first nonzero derivative is the rho-th, rho = deg D - deg N = {rho}; {n} is the "
                          "plant's order")
+        elif order == 0:
+            parts.append(f"the output itself starts at y(0+) = 0 (a strictly proper plant at rest does not jump); "
+                         f"the first nonzero derivative is the rho-th, rho = deg D - deg N = {rho}")
         else:
-            parts.append(f"y(0+), ..., y^(rho-1)(0+) vanish and y^(rho)(0+) = k_p: the order is rho = deg D - "
-                         f"deg N = {rho}")
+            parts.append(f"at t = 0+ the derivatives of y below the rho-th vanish and y^(rho)(0+) = k_p: the "
+                         f"order is rho = deg D - deg N = {rho}")
     if settles != np.sign(dc_gain):
         parts.append(f"the plant is stable, so the step response settles at G(0) = {dc_gain:g}, which is "
                      f"{_sign_word(dc_gain)}")
     if parts:
         return False, "; ".join(parts) + "."
-    return True, (f"y^({rho})(0+) = k_p = {k_p:g}, so the output starts {'up' if k_p > 0 else 'down'}; the plant "
-                  f"is stable and it settles at G(0) = {dc_gain:g}, on the other side.")
+    return True, (f"the output starts {'up' if k_p > 0 else 'down'}, since y^({rho})(0+) = k_p = {k_p:g}, and, the "
+                  f"plant being stable, settles at G(0) = {dc_gain:g}, on the other side.")
+
+
+def solve_step_initial_direction():
+    num, den = [-2.0, 1.0, 3.0], [1.0, 4.0, 6.0, 4.0]
+    k_p = ml.high_frequency_gain(num, den)     # -2 / 1: y^(rho)(0+) = k_p, so the output starts down
+    rho = ml.relative_degree(num, den)         # 3 - 2 = 1: the first derivative is the first nonzero one
+    assert np.all(np.roots(den).real < 0), "a stable plant settles at G(0) (Routh for the cubic: 4 * 6 > 1 * 4)"
+    dc_gain = np.polyval(num, 0.0) / np.polyval(den, 0.0)   # 3 / 4, positive: it settles up
+    return int(np.sign(k_p)), rho, int(np.sign(dc_gain))
 
 
 register(Exercise(
     name="step_initial_direction",
     notebook=NOTEBOOK,
     level="analyse",
-    prompt=(f"A unit step enters {STEP_TEXT} at rest. Give (first move, k, settles): the direction the output "
-            "moves first (+1 up, -1 down), the order k of the first nonzero derivative of y at t = 0+, and the "
+    prompt=(f"A unit step enters {STEP_TEXT} at rest. Give (first move, order, settles): the direction the "
+            "output moves first (+1 up, -1 down), the order of the first nonzero derivative of y at t = 0+, and the "
             "sign of the value it settles at. All three are exact whole numbers."),
     checker=_check_initial_direction,
-    wrong_answers=((1, 1, 1), (-1, 3, 1), (-1, 1, -1), (-1, 2, 1), (1, 3, 1)),
+    wrong_answers=((1, 1, 1), (-1, 3, 1), (-1, 1, -1), (-1, 2, 1), (1, 3, 1), (-1, 0, 1)),
     hint="answer with three numbers, e.g. answer = (+1, 2, -1).",
+    solution=solve_step_initial_direction,
 ))
 
 
@@ -359,14 +459,14 @@ def _is_notebook_example(num, den) -> bool:
 
 
 def _check_signs_differ(answer):
-    num, den = _pair(answer, "(num, den)", "([1.0, 2.0], [1.0, 3.0, 2.0])")
+    num, den = _pair(answer, "(num, den)")
     num, den = _poly(num, "num"), _poly(den, "den")
     try:
         rho = relative_degree(num, den)
     except MRACInputError as err:
         if "improper" in str(err):
             return False, f"{err.problem}; a plant must be proper: give the denominator at least the numerator's degree."
-        return False, f"{err.parameter} {err.problem}."
+        return False, f"your {err.parameter} {err.problem}."
     den_t = np.trim_zeros(den, "f")
     if den_t.size < 2:
         return False, "the denominator must have degree at least 1 (a constant G has no dynamics to start from)."
@@ -390,12 +490,18 @@ def _check_signs_differ(answer):
                        "numerator has an odd number of zeros on the positive real axis (a non-minimum-phase "
                        "zero), e.g. a factor (-s + c) with c > 0.")
     if _is_notebook_example(num, den):
-        return True, ("right — this is the notebook's example (-s + 2)/((s + 1)(s + 2)): stable, G(0) = +1, "
+        return True, ("that is the notebook's example (-s + 2)/((s + 1)(s + 2)): stable, G(0) = +1, "
                       "k_p = -1; try another one too, e.g. with a different positive zero or other poles.")
     return True, (f"stable (all poles in the left half-plane), proper (rho = {rho}), G(0) = {dc_gain:.3g} and "
                   f"k_p = {k_p:.3g}: a step response starts {'up' if k_p > 0 else 'down'} and settles "
                   f"{'above' if dc_gain > 0 else 'below'} zero. Its zeros: "
                   f"{np.array2string(np.roots(np.trim_zeros(num, 'f')), precision=3)}.")
+
+
+def solve_stable_plant_signs_differ():
+    num = -np.poly([3.0])        # -(s - 3) = -s + 3: one zero, at s = +3 (an odd number on the positive axis)
+    den = np.poly([-1.0, -1.0])  # (s + 1)^2: both poles at -1, stable
+    return num.tolist(), den.tolist()   # G(0) = 3 > 0 and k_p = -1 < 0
 
 
 register(Exercise(
@@ -412,4 +518,5 @@ register(Exercise(
                    ([1.0, 0.0], [1.0, 1.0]),
                    ([1.0, -1.0, 0.0], [1.0, 1.0])),
     hint="answer with two coefficient lists, e.g. answer = ([1.0, 2.0], [1.0, 3.0, 2.0]).",
+    solution=solve_stable_plant_signs_differ,
 ))
