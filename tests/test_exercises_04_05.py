@@ -11,7 +11,7 @@ import mrac_lesson as ml
 from mrac_lesson.exercises import EXERCISES, check, exercises
 
 NAMES_04 = ["wrong_sign_coefficient", "v_dot_sign", "mirror_symmetry", "blow_up_time"]
-NAMES_05 = ["csv_final_estimate", "steady_state_sum", "rk4_step_limit", "new_example_design"]
+NAMES_05 = ["csv_final_estimate", "steady_state_sum", "pinned_sum_larger_step", "new_example_design"]
 LEVELS = ["recall", "apply", "analyse", "transfer"]
 
 #: A right answer to each exercise, worked the way a student would (not read back from the checker).
@@ -22,7 +22,7 @@ RIGHT = {
     "blow_up_time": 1.436 / np.sqrt(4),
     "csv_final_estimate": [0.11074689, -0.47507955, 0.38924899],
     "steady_state_sum": 1.0 / 2.0,
-    "rk4_step_limit": 0.027,
+    "pinned_sum_larger_step": (2.0 / 2.0) / 2.0,
     "new_example_design": ([0.75, 2.0, -1.0], [[5 / 4, 1 / 4], [1 / 4, 1 / 4]]),
 }
 
@@ -87,6 +87,18 @@ def test_blow_up_messages():
     assert "1/Gamma" in check("blow_up_time", 1.436 / 4).message
     assert "not earlier" in check("blow_up_time", 1.436).message
     assert not check("blow_up_time", -1).correct
+    slip = check("blow_up_time", 760)
+    assert not slip.correct and "milliseconds" in slip.message and "0.76 s" in slip.message, slip.message
+
+
+def test_blow_up_estimate_and_simulation_agree_as_the_solution_says():
+    from mrac_lesson.exercises.ex04_wrong_sign import blow_up_times
+
+    base, faster = blow_up_times()
+    assert base == pytest.approx(1.436, abs=1e-9), "the wrong-sign run (lesson's Gamma) leaves the bound at 1.436 s"
+    assert 0.74 < faster < 0.78, f"the solution says the simulation gives about 0.76 s; got {faster}"
+    assert abs(base / 2 - faster) < 0.1 * faster and abs(base / 4 - faster) > 0.1 * faster, (
+        "the 1/sqrt(Gamma) estimate should be within 10 % and the 1/Gamma one not")
 
 
 def test_csv_messages():
@@ -104,16 +116,14 @@ def test_steady_sum_messages():
     assert "theta_r*" in check("steady_state_sum", 2.0).message
 
 
-def test_step_limit_uses_status_and_h_rho():
-    from mrac_lesson.exercises.ex05_second_order_example import step_limit, step_limit_run
-
-    limit = step_limit()
-    assert 0.02 < limit < 0.035
-    assert step_limit_run(round(0.8 * limit, 6)).status == 0
-    assert step_limit_run(round(1.2 * limit, 6)).status == 2
-    assert "room to spare" in check("rk4_step_limit", 0.002).message
-    assert "past the limit" in check("rk4_step_limit", 0.12).message
-    assert "positive" in check("rk4_step_limit", 0).message
+def test_larger_step_messages_and_run():
+    assert "Divide by the step" in check("pinned_sum_larger_step", 1.0).message
+    assert "twice" in check("pinned_sum_larger_step", 0.25).message
+    unit, larger = ml.simulate(), ml.simulate(ref_amplitude=2.0)
+    assert larger.final_theta[0] + larger.final_theta[2] == pytest.approx(0.5, abs=1e-5), (
+        "the solution says the larger step pins theta_x1 + theta_r = 0.5 too")
+    assert np.abs(larger.final_theta - unit.final_theta).max() > 0.1, (
+        "the solution says the larger step stops the estimates at another point of the plane")
 
 
 def test_design_messages():
@@ -125,6 +135,13 @@ def test_design_messages():
     assert "diagonal is right" in check("new_example_design", ([0.75, 2.0, -1.0], [[1.25, 0.3], [0.3, 0.25]])).message
     assert check("new_example_design", {"theta_star": [0.75, 2, -1], "P": P}).correct
     assert "keys" in check("new_example_design", {"P": P}).message
+
+
+def test_new_example_tracks_with_its_pinned_sum():
+    new = ml.simulate(a_p=(0.5, -1), b_p=-2, sign_b=-1, a_m=(2, 3), b_m=2)
+    assert new.success and new.final_error_norm < 1e-6, new.summary()
+    assert new.final_theta[0] + new.final_theta[2] == pytest.approx(-0.25, abs=1e-3), (
+        "the solution says the new loop pins theta_x1 + theta_r = a_1 / b_p = -0.25")
 
 
 def test_design_is_computed_by_the_package():

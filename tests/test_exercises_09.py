@@ -16,15 +16,17 @@ RIGHT = {
     "environment_tolerances": {"plain script": 1e-12, "adaptive solver": 1e-6, "block diagram": 1e-6,
                                "symbolic": 1e-6},
     "wrong_sign_factor": 2 * sp.Symbol("b_p", negative=True),
+    "rk4_step_limit": 0.027,
     "miswired_junction_sign": -1,
 }
 
 UNREADABLE = ["hello", None, {"x": 1}, [1, "two"], object(), float("nan")]
 
 
-def test_the_notebook_has_four_graded_exercises():
+def test_the_notebook_has_five_graded_exercises():
     mine = exercises("09_five_environments")
-    assert {e.name for e in mine} == set(RIGHT)
+    assert [e.name for e in mine] == ["ct_lyap_P", "environment_tolerances", "wrong_sign_factor", "rk4_step_limit",
+                                      "miswired_junction_sign"]
     assert {e.level for e in mine} == {"recall", "apply", "analyse", "transfer"}
 
 
@@ -74,3 +76,29 @@ def test_the_checkers_follow_the_package():
 
     coefficient, b_p = ex._wrong_sign_factor()
     assert coefficient == 2 * b_p and b_p.is_negative
+
+
+def test_step_limit_uses_status_and_h_rho():
+    import mrac_lesson as ml
+    from mrac_lesson.exercises.ex09_five_environments import step_limit, step_limit_run
+
+    limit = step_limit()
+    assert 0.02 < limit < 0.035
+    assert step_limit_run(round(0.8 * limit, 6)).status == 0, "a step 20 % below the limit is trusted"
+    assert step_limit_run(round(1.2 * limit, 6)).status == 2, "a step 20 % above the limit is not"
+    lesson = ml.simulate()
+    lesson_limit = lesson.dt * 0.5 / lesson.h_rho
+    assert 3 < lesson_limit / limit < 6, "ten times Gamma shrinks the limit only four- to fivefold (the solution says)"
+    assert "room to spare" in check("rk4_step_limit", 0.002).message
+    assert "past the limit" in check("rk4_step_limit", 0.12).message
+    assert "positive" in check("rk4_step_limit", 0).message
+    slip = check("rk4_step_limit", 27)
+    assert not slip.correct and "milliseconds" in slip.message and "0.027 s" in slip.message, slip.message
+
+
+def test_the_hand_lyapunov_solution_is_ct_lyaps():
+    assert np.allclose(RIGHT["ct_lyap_P"], [[7 / 6, 1 / 6], [1 / 6, 1 / 6]]), "the solution's hand P"
+    from mrac_lesson import symbolic
+
+    rate = symbolic.lyapunov_rate(3, gain_sign=-1, s_hat="wrong")
+    assert rate.s_hat == 1 and rate.remainder == 0 and rate.coefficient == 2 * rate.symbols.b_p

@@ -3,7 +3,8 @@
 
 Every checker compares with numbers the package computes (a simulation, or the
 diagnostics of :mod:`mrac_lesson.diagnostics` at a state), never with a
-hard-coded result.
+hard-coded result. Each exercise's worked solution is a function of this module
+(``solve_<name>``), shown only on request by ``ml.exercises.solution(name)``.
 """
 
 from __future__ import annotations
@@ -13,6 +14,9 @@ from functools import lru_cache, partial
 import numpy as np
 
 from . import Exercise, answer_number, answer_vector, register
+
+import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
+
 _as_number = partial(answer_number, parse_text=True)  # reads "1.5" too
 _as_vector = answer_vector
 
@@ -28,15 +32,18 @@ BLOW_UP_TOLERANCE = 0.10             # relative
 MIRROR_NUMBER_TOLERANCE = 1e-3       # absolute, for a final estimate given as three numbers (3 decimals)
 
 
+#: An answer this many times the right time is the same time in milliseconds where seconds are asked.
+MILLISECONDS = 1000.0
+
+
 # -- helpers ----------------------------------------------------------------------------------------------------
 def _ml():
-    import mrac_lesson
-
-    return mrac_lesson
+    return ml
 
 
-
-
+def in_milliseconds(value: float, right: float, rtol: float) -> bool:
+    """True when ``value`` is ``right`` (a time in seconds) written in milliseconds, within ``rtol``."""
+    return abs(value / MILLISECONDS - right) <= rtol * right
 
 
 # -- 1. recall: the coefficient of the mixed term --------------------------------------------------------------
@@ -57,19 +64,24 @@ def _check_coefficient(answer):
     right = mixed_coefficient()
     b_p, s_b = COEFFICIENT_B_P, COEFFICIENT_SIGN_B
     if np.isclose(value, right, rtol=1e-6, atol=1e-9):
-        return True, (f"b_p - |b_p| s_b = {b_p:g} - {abs(b_p):g}·({s_b:+g}) = {right:g} = 2 b_p: the two mixed "
-                      "terms add up instead of cancelling.")
+        return True, (f"the bracket b_p - |b_p| s_b = {b_p:g} - {abs(b_p):g}·({s_b:+g}) = {right:g} = 2 b_p: the two "
+                      "mixed terms add up instead of cancelling.")
     if np.isclose(value, 0.0, atol=1e-9):
         return False, ("0 is the coefficient with the RIGHT sign (s_b = sgn b_p = -1). Here s_b = +1 is wrong, so "
                        "the term from the law does not cancel the one from the error dynamics.")
     if np.isclose(value, -right, rtol=1e-6):
-        return False, ("right size, wrong sign: you used |b_p| where the sign belongs. With b_p < 0 the bracket "
-                       "b_p - |b_p|·(+1) = 2 b_p is negative.")
+        return False, ("the size is right, the sign is not: you used |b_p| where the sign belongs. With b_p < 0 "
+                       "the bracket b_p - |b_p|·(+1) = 2 b_p is negative.")
     if np.isclose(value, b_p, rtol=1e-6) or np.isclose(value, abs(b_p), rtol=1e-6):
         return False, ("that is b_p (or |b_p|) alone; the bracket has two terms: b_p from the error dynamics and "
                        "-|b_p| s_b from the adaptive law. Substitute both.")
-    return False, (f"not the coefficient. Substitute b_p = {b_p:g}, |b_p| = {abs(b_p):g} and s_b = {s_b:+g} "
+    return False, (f"that is not the coefficient. Substitute b_p = {b_p:g}, |b_p| = {abs(b_p):g} and s_b = {s_b:+g} "
                    "into b_p - |b_p| s_b.")
+
+
+def solve_wrong_sign_coefficient():
+    b_p, s_hat = -3.0, +1.0           # the plant's gain, and the sign implemented in the law (wrong here)
+    return b_p - abs(b_p) * s_hat     # the bracket of V_dot: -3 - 3 = -6 = 2 b_p
 
 
 register(Exercise(
@@ -79,6 +91,7 @@ register(Exercise(
     checker=_check_coefficient,
     wrong_answers=(0.0, 6.0, -3.0),
     hint="one number, e.g. answer = 4.0",
+    solution=solve_wrong_sign_coefficient,
 ))
 
 
@@ -119,7 +132,7 @@ def _check_v_dot_sign(answer):
         if given_value and np.isclose(value, dissipation, rtol=1e-3):
             return False, (f"{value:g} is only the dissipation -1/2 e'Qe; with the wrong sign the mixed term "
                            "2 b_p sigma_e theta_tilde' omega is there too. Add it.")
-        return False, ("wrong sign. V_dot = -1/2 e'Qe + 2 b_p sigma_e theta_tilde' omega here: compute "
+        return False, ("V_dot has the other sign. V_dot = -1/2 e'Qe + 2 b_p sigma_e theta_tilde' omega here: compute "
                        "sigma_e = e'P b0 and theta_tilde' omega (omega = [x; r]), then compare the two terms. "
                        "The proof's 'V_dot <= 0' does not hold with the wrong sign.")
     if given_value and not np.isclose(value, v_dot, rtol=0.02, atol=1e-4):
@@ -130,6 +143,16 @@ def _check_v_dot_sign(answer):
                   "the uncancelled term outweighs the dissipation and V grows.")
 
 
+def solve_v_dot_sign():
+    loop = ml.ClosedLoop.from_spec(sign_b=-1)                    # the lesson's loop with the wrong sign
+    e = np.array([1.2, 0.0]) - np.array([1.0, 0.0])              # e = x - x_m
+    sigma_e = e @ loop.P @ ml.input_vector(2)                    # e' P b0
+    theta_tilde, omega = np.array([0.5, 0.0, 0.5]), np.array([1.2, 0.0, 1.0])   # omega = [x; r]
+    dissipation = -0.5 * e @ e                                   # -1/2 e' Q e with Q = I
+    mixed = 2 * loop.plant.b_p * sigma_e * (theta_tilde @ omega)  # the term the wrong sign leaves
+    return np.sign(dissipation + mixed)
+
+
 register(Exercise(
     name="v_dot_sign", notebook=NOTEBOOK, level="apply",
     prompt=("Lesson's loop (b_p = 2, Q = I, P from notebook 3) with the wrong sign s_b = -1, at the state "
@@ -138,6 +161,7 @@ register(Exercise(
     checker=_check_v_dot_sign,
     wrong_answers=(-1, 0, -0.02),
     hint="answer = +1, answer = -1, or the value of V_dot",
+    solution=solve_v_dot_sign,
 ))
 
 
@@ -171,9 +195,10 @@ def _check_mirror(answer):
     if callable(answer):
         try:
             given = _predicted_history(answer, np.array(lesson.theta))
-        except Exception as exc:
-            return False, (f"your function could not be applied to the estimates ({type(exc).__name__}: {exc}); it "
-                           "should take theta_hat (an array of rows) and return the mirrored run's theta_hat")
+        except Exception as exc:  # a reader's function may fail in any way: say so in words
+            said = str(exc).strip().rstrip(".") or "it failed"
+            return False, (f"your function could not be applied to the estimates ({said}); it should take "
+                           "theta_hat (an array of rows) and return the mirrored run's theta_hat")
         if given.shape != lesson.theta.shape:
             return False, (f"your function returned shape {given.shape}; it should return one row per sample, "
                            f"like its input {lesson.theta.shape}")
@@ -185,7 +210,7 @@ def _check_mirror(answer):
         target, unchanged, what = mirrored.final_theta, lesson.final_theta, "your final estimate"
     tol = 1e-6 if callable(answer) else MIRROR_NUMBER_TOLERANCE
     if np.allclose(given, target, atol=tol):
-        return True, ("theta_hat of the mirrored run is -theta_hat of the lesson, sample by sample, and x(t) is the "
+        return True, ("the mirrored run's theta_hat is minus the lesson's, sample by sample, and x(t) is the "
                       "same: the plant only feels b_p·theta_hat, and the law's -s_b turns the estimates round.")
     if np.allclose(given, unchanged, atol=tol):
         return False, (f"{what} leaves the estimates unchanged. The plant feels b_p·u = b_p·theta_hat' omega: "
@@ -199,15 +224,24 @@ def _check_mirror(answer):
                    "s_b -> -s_b and look for a change of theta_hat that leaves both equations as they were.")
 
 
+def solve_mirror_symmetry():
+    def mirror(theta_hat):
+        # with b_p -> -b_p the plant still receives b_p u when theta_hat -> -theta_hat, and the law's
+        # -s_b -> +s_b turns theta_hat_dot round, consistent with theta_hat' = -theta_hat from theta_hat(0) = 0
+        return -theta_hat
+    return mirror
+
+
 register(Exercise(
     name="mirror_symmetry", notebook=NOTEBOOK, level="analyse",
     prompt=("Negate both b_p and s_b (b_p = -2, s_b = -1, all else the lesson's). The plant states x(t) come out "
             "the same. Give mirror(theta_hat), a function mapping the lesson's estimates to the mirrored run's, or "
-            "the mirrored run's final estimate (3 numbers, to 3 decimals; the lesson's example ends at "
-            "theta_hat(20 s) = (0.1107, -0.4751, 0.3892))."),
+            "the mirrored run's final estimate (3 numbers, to 3 decimals; the lesson's final estimate is "
+            "ml.simulate().final_theta)."),
     checker=_check_mirror,
     wrong_answers=(lambda theta: theta, (0.11074689, -0.47507955, 0.38924899), (1.5, 1.4, -2.0)),
     hint="a function, e.g. answer = lambda theta: 2 * theta, or three numbers",
+    solution=solve_mirror_symmetry,
 ))
 
 
@@ -227,10 +261,13 @@ def _check_blow_up(answer):
     if value <= 0:
         return False, "a time after the start is positive"
     if abs(value - right) <= BLOW_UP_TOLERANCE * right:
-        return True, (f"the run stops at t = {right:.3f} s (you said {value:.3g} s). Four times the gain, about half "
+        return True, (f"the run stops at t = {right:.2f} s (you said {value:.3g} s). Four times the gain, about half "
                       "the time: the escape speeds up roughly like 1/sqrt(Gamma), not like 1/Gamma.")
+    if in_milliseconds(value, right, BLOW_UP_TOLERANCE):
+        return False, (f"{value:g} looks like milliseconds: the time is asked in seconds, and {value:g} ms is "
+                       f"{value / MILLISECONDS:g} s. Write it in seconds.")
     if value >= base * (1 - BLOW_UP_TOLERANCE):
-        return False, (f"{value:.3g} s is not earlier than the lesson's {base:.3f} s. Gamma scales how fast theta_hat "
+        return False, (f"{value:g} s is not earlier than the lesson's {base:.3f} s. Gamma scales how fast theta_hat "
                        "moves, and the runaway feeds on theta_hat: a larger Gamma makes it faster.")
     if abs(value - base / 4) <= BLOW_UP_TOLERANCE * base / 4:
         return False, ("that is 1.436 s / 4, as if the time scaled like 1/Gamma; it shrinks more slowly. Gamma "
@@ -239,11 +276,19 @@ def _check_blow_up(answer):
     return False, f"{value:.3g} s is too {side} (more than {BLOW_UP_TOLERANCE:.0%} off); simulate it to check."
 
 
+def solve_blow_up_time():
+    t_lesson = ml.simulate(sign_b=-1).t_stop     # s, with Gamma = diag(8, 8, 5): 1.436 s
+    # the runaway is the loop e -> theta~ -> e, with Gamma in one of its two links: its rate grows like
+    # sqrt(Gamma), so four times the gain halves the time
+    return t_lesson / np.sqrt(4)
+
+
 register(Exercise(
     name="blow_up_time", notebook=NOTEBOOK, level="transfer",
     prompt=("With the wrong sign (s_b = -1 on b_p = 2) and Gamma = diag(8, 8, 5) the run (RK4, dt = 2 ms) stops at "
             "1.436 s. Estimate the stop time, in seconds, for Gamma = diag(32, 32, 20) (within 10 %)."),
     checker=_check_blow_up,
-    wrong_answers=(1.436, 0.359, 5.744),
+    wrong_answers=(1.436, 0.359, 5.744, 760.0),
     hint="one number of seconds, e.g. answer = 1.0",
+    solution=solve_blow_up_time,
 ))

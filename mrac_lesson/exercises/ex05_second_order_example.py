@@ -1,8 +1,11 @@
 """Exercises of ``05_second_order_example``: reading the CSV, the steady-state combination
-``theta_x1 + theta_r``, RK4's step limit for a larger ``Gamma``, and the design of a new example.
+``theta_x1 + theta_r``, that combination under a larger step, and the design of a new example.
 
 Every checker compares with numbers the package computes (a simulation, the
 matching equations, the Lyapunov equation), never with a hard-coded result.
+Each exercise's worked solution is a function of this module (``solve_<name>``),
+shown only on request by ``ml.exercises.solution(name)``. (RK4's step limit,
+once exercise 3 here, is an exercise of ``09_five_environments`` now.)
 """
 
 from __future__ import annotations
@@ -14,18 +17,18 @@ import numpy as np
 from . import Exercise, register
 from .ex04_wrong_sign import _as_number, _as_vector
 
+import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
+
 NOTEBOOK = "05_second_order_example"
 
-STEP_LIMIT_GAMMA = (80.0, 80.0, 50.0)      # ten times the lesson's diag(8, 8, 5)
-STEP_LIMIT_BAND = (0.4, 0.6)               # accepted h*rho at the answer's dt: within 20 % of the limit 0.5
+#: The step of the analyse exercise: the lesson's command made this many times larger.
+LARGER_STEP = 2.0
 #: The new example of the transfer exercise (a_p, b_p, a_m, b_m); a_p = (a_1, a_2), last row of A is -a.
 NEW_EXAMPLE = {"a_p": (0.5, -1.0), "b_p": -2.0, "a_m": (2.0, 3.0), "b_m": 2.0}
 
 
 def _ml():
-    import mrac_lesson
-
-    return mrac_lesson
+    return ml
 
 
 # -- 1. recall: the final estimate in the CSV ------------------------------------------------------------------
@@ -49,23 +52,34 @@ def _check_csv_estimate(answer):
         return False, problem
     right = res.final_theta
     if np.allclose(given, right, atol=CSV_ATOL):
-        return True, (f"theta_hat(20) = ({', '.join(f'{v:.8f}' for v in right)}): columns theta_x1, theta_x2, "
-                      "theta_r of the last row.")
+        return True, (f"the final estimate is theta_hat(20) = ({', '.join(f'{v:.8f}' for v in right)}): columns "
+                      "theta_x1, theta_x2, theta_r of the last row.")
     if np.allclose(given, res.theta_star, atol=CSV_ATOL):
         return False, ("those are the matching values theta*, not the estimates: the CSV's estimates do not reach "
                        "theta* (a step command pins only theta_x1 + theta_r).")
     if np.allclose(given, res.theta[0], atol=CSV_ATOL):
         return False, "that is the first row (theta_hat(0) = 0); the final estimate is in the LAST row."
     if np.allclose(np.sort(given), np.sort(right), atol=CSV_ATOL):
-        return False, "right numbers, wrong order: give (theta_x1, theta_x2, theta_r) as the columns are named."
+        return False, ("the numbers are right, their order is not: give (theta_x1, theta_x2, theta_r) as the columns "
+                       "are named.")
     row = _final_row(res)
     names = _ml().csv_columns(res.n)
     for k in range(len(row) - res.n):
         if np.allclose(given, row[k:k + res.n + 1], atol=CSV_ATOL):
             return False, (f"those are the columns {', '.join(names[k:k + res.n + 1])}; the estimates are the columns "
                            "theta_x1, theta_x2, theta_r.")
-    return False, ("not the last row's theta_x1, theta_x2, theta_r (to 4 decimals or more); print csv_lines[-1] "
-                   "and read its fields 7, 8, 9 counting from 0 (field 0 is t).")
+    return False, ("those are not the last row's theta_x1, theta_x2, theta_r (to 4 decimals or more); print "
+                   "csv_lines[-1] and read its fields 7, 8, 9 counting from 0 (field 0 is t).")
+
+
+def solve_csv_final_estimate():
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as folder:                     # the same CSV as the notebook's
+        lines = ml.simulate().to_csv(Path(folder) / "mrac_example.csv").read_text().splitlines()
+    columns, last = lines[0].split(","), lines[-1].split(",")
+    return [float(last[columns.index(name)]) for name in ("theta_x1", "theta_x2", "theta_r")]
 
 
 register(Exercise(
@@ -74,7 +88,9 @@ register(Exercise(
             "decimals or more: fields 7, 8, 9 counting from 0."),
     checker=_check_csv_estimate,
     wrong_answers=((-1.5, -1.4, 2.0), (0.0, 0.0, 0.0), (0.38924899, -0.47507955, 0.11074689)),
-    hint="three numbers, e.g. answer = [0.1, -0.2, 0.3]; fields 7, 8, 9 of the last row, counting from 0 (field 0 is t)",
+    hint=("three numbers, e.g. answer = [0.1, -0.2, 0.3]; fields 7, 8, 9 of the last row, counting from 0 "
+          "(field 0 is t)"),
+    solution=solve_csv_final_estimate,
 ))
 
 
@@ -107,13 +123,21 @@ def _check_steady_sum(answer):
     if np.isclose(value, 2 * right, atol=1e-3):
         return False, "you forgot to divide by b_p: the plant receives b_p·u, so u itself is x_1 / b_p."
     if np.isclose(value, -right, atol=1e-3):
-        return False, ("wrong sign: at rest the plant's last row is -1·x_1 - 1.2·x_2 + b_p u = 0, so u = +x_1 / b_p "
-                       "pushes against the spring term.")
+        return False, ("the sign is off: at rest the plant's last row is -1·x_1 - 1.2·x_2 + b_p u = 0, so "
+                       "u = +x_1 / b_p pushes against the spring term.")
     if np.isclose(value, 2.0, atol=1e-3):
         return False, ("that is theta_r* = b_m / b_p alone; the estimates do not reach theta*, and theta_x1 + theta_r "
                        "is what the step pins. Use the control law at rest.")
-    return False, ("not the pinned combination. At steady state x = (1, 0) and r = 1: what u holds the plant still, "
-                   "and what is u = theta_hat' omega there?")
+    return False, ("that is not the pinned combination. At steady state x = (1, 0) and r = 1: what u holds the plant "
+                   "still, and what is u = theta_hat' omega there?")
+
+
+def solve_steady_state_sum():
+    spec = ml.LESSON_EXAMPLE
+    x_rest = np.array([1.0, 0.0])                        # x = x_m at rest under the unit step
+    # the plant's last row at rest: -a_1 x_1 - a_2 x_2 + b_p u = 0, so u = (a_1 x_1 + a_2 x_2) / b_p
+    u = (spec.a_p[0] * x_rest[0] + spec.a_p[1] * x_rest[1]) / spec.b_p
+    return u        # = theta_x1 * 1 + theta_x2 * 0 + theta_r * 1, since omega = (1, 0, 1)
 
 
 register(Exercise(
@@ -123,53 +147,65 @@ register(Exercise(
     checker=_check_steady_sum,
     wrong_answers=(1.0, 2.0, -0.5),
     hint="one number, e.g. answer = 0.3",
+    solution=solve_steady_state_sum,
 ))
 
 
-# -- 3. analyse: RK4's step limit for a tenfold-larger Gamma ---------------------------------------------------
+# -- 3. analyse: the pinned combination under a larger step ----------------------------------------------------
 @lru_cache(maxsize=None)
-def step_limit_run(dt: float):
-    """The lesson's example with :data:`STEP_LIMIT_GAMMA` and RK4 step ``dt``."""
-    return _ml().simulate(Gamma=STEP_LIMIT_GAMMA, dt=dt)
+def larger_step_sum(amplitude: float = LARGER_STEP) -> float:
+    """``theta_x1 + theta_r`` that holds the plant at the model's rest state under a step of ``amplitude``.
+
+    At rest ``x = x_m = -A_m^-1 b0 b_m r`` (``= (r, 0)`` for the lesson) and ``A_p x + b_p b0 u = 0``; with
+    ``omega = (r, 0, r)``, ``u = (theta_x1 + theta_r) r``.
+    """
+    loop = ml.ClosedLoop.from_spec()
+    n = loop.order
+    b0 = np.eye(n)[-1]
+    x_ss = -np.linalg.solve(loop.model.A_m, loop.model.b_m * amplitude * b0)
+    if not np.allclose(x_ss, amplitude * np.eye(n)[0]):  # the reduction u = (theta_x1 + theta_r) r needs x = (r, 0)
+        raise RuntimeError(f"the model's rest state is {x_ss}, not ({amplitude:g}, 0)")
+    u = float(-(loop.plant.A_p @ x_ss)[-1] / loop.plant.b_p)
+    return u / amplitude
 
 
-def step_limit() -> float:
-    """The dt at which ``h rho`` reaches the RK4 trust limit, scaled from a run at the lesson's dt."""
-    from ..core.simulation import H_RHO_LIMIT
-
-    base = step_limit_run(0.002)
-    return 0.002 * H_RHO_LIMIT / base.h_rho
-
-
-def _check_step_limit(answer):
-    value, problem = _as_number(answer, "the step dt in seconds")
+def _check_larger_step(answer):
+    value, problem = _as_number(answer, "theta_x1 + theta_r")
     if problem:
         return False, problem
-    if value <= 0:
-        return False, "a time step is positive"
-    if value > 2.0:
-        return False, f"dt = {value:g} s is more than a tenth of the 20 s run; look for a dt of a few hundredths"
-    res = step_limit_run(round(value, 6))
-    lo, hi = STEP_LIMIT_BAND
-    where = f"at dt = {value:g} s RK4 measures h·rho = {res.h_rho:.3g} (status {res.status})"
-    if lo <= res.h_rho <= hi:
-        return True, (f"{where}: right at the limit h·rho = 0.5, which RK4 reaches near dt = {step_limit():.3g} s. "
-                      "Ten times Gamma does not mean a step ten times smaller: the loop's fastest rate grows "
-                      "more slowly.")
-    if res.h_rho < lo:
-        return False, (f"{where}: still trustworthy, with room to spare. The question is where it STOPS being "
-                       "trustworthy (h·rho = 0.5); try larger steps and watch res.status and res.h_rho.")
-    return False, (f"{where}: past the limit 0.5, RK4 no longer vouches for its numbers"
-                   f"{' (status 2)' if res.status == 2 else ''}. Try smaller steps.")
+    right, r = larger_step_sum(), LARGER_STEP
+    if np.isclose(value, right, atol=1e-3):
+        return True, (f"at rest x = ({r:g}, 0), so u = x_1 / b_p = {right * r:g}, and omega = ({r:g}, 0, {r:g}) "
+                      f"makes u = (theta_x1 + theta_r)·{r:g}: the sum is {right:g} again. The step's size moves "
+                      "the point where the estimates stop, not the plane they stop on, so no step identifies theta*.")
+    if np.isclose(value, right * r, atol=1e-3):
+        return False, (f"{value:g} is the control u that holds the plant at x = ({r:g}, 0); the regressor is "
+                       f"omega = ({r:g}, 0, {r:g}) now, so u = (theta_x1 + theta_r)·{r:g}. Divide by the step.")
+    if np.isclose(value, right / r, atol=1e-3):
+        return False, (f"you divided by the step twice: u = x_1 / b_p = {right * r:g} already holds one factor "
+                       f"{r:g}, and u = (theta_x1 + theta_r)·{r:g} takes it away again.")
+    if np.isclose(value, right * r * r, atol=1e-3):
+        return False, ("the step multiplies both the state the plant must hold and the regressor omega: its "
+                       "factors cancel instead of adding up.")
+    return False, (f"that is not the pinned sum. At rest x = x_m = ({r:g}, 0) and r = {r:g}: which u holds the plant, "
+                   "and what is theta_hat' omega there?")
+
+
+def solve_pinned_sum_larger_step():
+    spec, r = ml.LESSON_EXAMPLE, 2.0
+    x_rest = np.array([r, 0.0])                          # the model's rest state under the step r
+    u = (spec.a_p[0] * x_rest[0] + spec.a_p[1] * x_rest[1]) / spec.b_p   # the u that holds the plant there
+    return u / r       # u = theta_x1 * r + theta_x2 * 0 + theta_r * r, since omega = (r, 0, r)
 
 
 register(Exercise(
-    name="rk4_step_limit", notebook=NOTEBOOK, level="analyse",
-    prompt=("Make Gamma ten times larger, diag(80, 80, 50). Find the RK4 step dt (in s) at which the run stops being "
-            "trustworthy, i.e. h·rho reaches 0.5 (res.status turns 2); within 20 %."),
-    checker=_check_step_limit,
-    wrong_answers=(0.002, 0.0122, 0.12),
-    hint="one step in seconds, e.g. answer = 0.01",
+    name="pinned_sum_larger_step", notebook=NOTEBOOK, level="analyse",
+    prompt=(f"Make the step {LARGER_STEP:g} times larger (ref_amplitude = {LARGER_STEP:g}); the loop then rests at "
+            f"x = x_m = ({LARGER_STEP:g}, 0). What does theta_x1 + theta_r equal there?"),
+    checker=_check_larger_step,
+    wrong_answers=(1.0, 0.25, 2.0),
+    hint="one number, e.g. answer = 0.3",
+    solution=solve_pinned_sum_larger_step,
 ))
 
 
@@ -242,14 +278,27 @@ def _check_design(answer):
         return False, f"give P as a 2x2 matrix of numbers, e.g. [[1, 0], [0, 1]]; could not read {P_answer!r}"
     problems = [p for p in (_check_theta(theta, theta_right), _check_P(P, P_right)) if p]
     if not problems:
-        return True, (f"theta* = ({', '.join(f'{v:g}' for v in theta_right)}) and P = "
-                      f"{np.array2string(P_right, separator=', ')}: the same two equations as the lesson's example.")
+        return True, (f"both are right: theta* = ({', '.join(f'{v:g}' for v in theta_right)}) and P = "
+                      f"{np.round(P_right, 6).tolist()}, from the same two equations as the lesson's example.")
     verdicts = []
     if not _check_theta(theta, theta_right):
         verdicts.append("theta* is right")
     if not _check_P(P, P_right):
         verdicts.append("P is right")
     return False, "; ".join(verdicts + [p.rstrip(".") for p in problems]) + "."
+
+
+def solve_new_example_design():
+    a_p, b_p, a_m, b_m = (0.5, -1.0), -2.0, (2.0, 3.0), 2.0
+    # Problem 1's matching formulas, with the sign of b_p kept
+    theta_star = [(a_p[0] - a_m[0]) / b_p, (a_p[1] - a_m[1]) / b_p, b_m / b_p]
+    # A_m' P + P A_m = -I entry by entry, for A_m = [[0, 1], [-a, -b]] and P = [[p1, p2], [p2, p3]]:
+    # (1,1): -2 a p2 = -1;  (2,2): 2 p2 - 2 b p3 = -1;  (1,2): p1 - b p2 - a p3 = 0
+    a, b = a_m
+    p2 = 1 / (2 * a)
+    p3 = (1 + 2 * p2) / (2 * b)
+    p1 = b * p2 + a * p3
+    return theta_star, [[p1, p2], [p2, p3]]
 
 
 register(Exercise(
@@ -261,4 +310,5 @@ register(Exercise(
                    ((0.75, 2.0, -1.0), ((9 / 8, 1 / 8), (1 / 8, 5 / 32))),
                    ((0.75, 2.0, -1.0), ((1.0, -0.5), (-0.5, 0.5)))),
     hint="a pair, e.g. answer = ([1, 2, 3], [[1, 0], [0, 1]])",
+    solution=solve_new_example_design,
 ))

@@ -1,10 +1,14 @@
 """Exercises of ``09_five_environments``: python-control's Lyapunov convention, the tolerance each environment is
-held to, the factor a wrong sign leaves in ``V_dot``, and a miswired block diagram.
+held to, the factor a wrong sign leaves in ``V_dot``, RK4's step limit for a larger ``Gamma``, and a miswired
+block diagram.
 
 Every checker compares with values the package computes (``lyapunov_matrix``,
-``cross_check.TOLERANCES``, the sympy derivation of :mod:`mrac_lesson.symbolic`),
-never with a hard-coded result. sympy is imported only when a checker needs it,
-so ``import mrac_lesson.exercises`` stays light.
+``cross_check.TOLERANCES``, the sympy derivation of :mod:`mrac_lesson.symbolic`,
+a simulation's ``h_rho``), never with a hard-coded result. sympy and python-control
+are imported only when a checker or a solution needs them, so
+``import mrac_lesson.exercises`` stays light. Each exercise's worked solution is a
+function of this module (``solve_<name>``), shown only on request by
+``ml.exercises.solution(name)``.
 """
 
 from __future__ import annotations
@@ -15,6 +19,9 @@ import numpy as np
 
 from ..core.validation import short_repr
 from . import Exercise, read_number, register
+from .ex04_wrong_sign import MILLISECONDS, _as_number
+
+import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
 
 NOTEBOOK = "09_five_environments"
 
@@ -83,6 +90,14 @@ def _check_ct_lyap(answer):
     return False, f"with your P, A_m^T P + P A_m = {np.round(residual, 4).tolist()}, not -I."
 
 
+def solve_ct_lyap_P():
+    import control as ct
+
+    A_m = ml.companion_matrix((3, 4))       # [[0, 1], [-3, -4]]
+    # ct.lyap(A, Q) solves A X + X A^T + Q = 0; with A = A_m^T that is A_m^T X + X A_m = -Q, the lesson's equation
+    return ct.lyap(A_m.T, np.eye(2))
+
+
 register(Exercise(
     name="ct_lyap_P", notebook=NOTEBOOK, level="recall",
     prompt=("python-control's ct.lyap(A, Q) solves A X + X A^T + Q = 0. For A_m = [[0, 1], [-3, -4]] and Q = I, "
@@ -91,7 +106,9 @@ register(Exercise(
     wrong_answers=([[5 / 6, -1 / 2], [-1 / 2, 1 / 2]],             # ct.lyap(A_m, I)
                    [[-7 / 6, -1 / 6], [-1 / 6, -1 / 6]],           # ct.lyap(A_m.T, -I)
                    [[7 / 6, 1 / 6], [0.0, 1 / 6]]),                # not symmetric
-    hint="a 2x2 nested list, e.g. answer = [[1.0, 0.0], [0.0, 1.0]], or the array ct.lyap returns"))
+    hint="a 2x2 nested list, e.g. answer = [[1.0, 0.0], [0.0, 1.0]], or the array ct.lyap returns",
+    solution=solve_ct_lyap_P))
+
 
 
 # -- apply: which tolerance for which environment ---------------------------------------------------------------
@@ -157,6 +174,15 @@ def _check_tolerances(answer):
     return False, "; ".join(notes) + "."
 
 
+def solve_environment_tolerances():
+    return {
+        "plain script": 1e-12,      # the core's RK4 steps on the core's grid: only rounding (about 5e-15) differs
+        "adaptive solver": 1e-6,    # other steps: their own error (rtol 1e-8) plus RK4's, up to about 1e-7
+        "block diagram": 1e-6,
+        "symbolic": 1e-6,
+    }
+
+
 register(Exercise(
     name="environment_tolerances", notebook=NOTEBOOK, level="apply",
     prompt=("Give the tolerance (relative to max(1, max |z_core|)) against the compiled core that suits each of the "
@@ -166,7 +192,9 @@ register(Exercise(
                    {"plain script": 1e-6, "adaptive solver": 1e-12, "block diagram": 1e-12, "symbolic": 1e-12},
                    {"plain script": 1e-6, "adaptive solver": 1e-6, "block diagram": 1e-6, "symbolic": 1e-6}),
     hint="a dict, e.g. answer = {'plain script': 1e-3, 'adaptive solver': 1e-3, 'block diagram': 1e-3, "
-         "'symbolic': 1e-3}"))
+         "'symbolic': 1e-3}",
+    solution=solve_environment_tolerances))
+
 
 
 # -- analyse: the wrong sign's factor for a negative gain of order 3 --------------------------------------------
@@ -219,9 +247,9 @@ def _check_wrong_sign_factor(answer):
     right = np.array([float(coefficient.subs(b_p, g)) for g in FACTOR_TEST_GAINS])
     gains = np.array(FACTOR_TEST_GAINS)
     if _close(given, right):
-        return True, (f"sympy finds {coefficient}: with b_p < 0 and s_hat = +1, b_p - |b_p| s_hat = b_p - (-b_p) = "
-                      "2 b_p, negative here, and it multiplies sigma_e theta~^T omega, which has no fixed sign. The "
-                      "order n does not enter.")
+        return True, (f"the sympy derivation finds {coefficient}: with b_p < 0 and s_hat = +1, b_p - |b_p| s_hat = "
+                      "b_p - (-b_p) = 2 b_p, negative here, and it multiplies sigma_e theta~^T omega, which has no "
+                      "fixed sign. The order n does not enter.")
     if _close(given, -right):
         return False, ("the size is right but not the sign: for b_p < 0, |b_p| = -b_p, so b_p - |b_p| s_hat = "
                        "b_p + b_p = 2 b_p, a negative number (you used |b_p| where the signed gain belongs).")
@@ -236,13 +264,86 @@ def _check_wrong_sign_factor(answer):
     return False, "write b_p - |b_p| s_hat with s_hat = +1 and |b_p| = -b_p (b_p < 0), then simplify."
 
 
+def solve_wrong_sign_factor():
+    import sympy as sp
+
+    b_p = sp.Symbol("b_p", negative=True)
+    s_hat = 1                                # the implemented sign, opposite to sgn b_p = -1
+    return sp.simplify(b_p - sp.Abs(b_p) * s_hat)   # |b_p| = -b_p, so c = 2 b_p (for every order n)
+
+
 register(Exercise(
     name="wrong_sign_factor", notebook=NOTEBOOK, level="analyse",
     prompt=("A plant of order 3 has b_p < 0, but the law implements s_hat = +1. In V_dot = -1/2 e^T Q e + "
             "c sigma_e theta~^T omega, what is c? Give a sympy expression in b_p."),
     checker=_check_wrong_sign_factor,
     wrong_answers=("2*Abs(b_p)", "0", "b_p"),
-    hint="an expression in b_p, e.g. answer = '3*b_p' or, with sympy, 3 * sp.Symbol('b_p')"))
+    hint="an expression in b_p, e.g. answer = '3*b_p' or, with sympy, 3 * sp.Symbol('b_p')",
+    solution=solve_wrong_sign_factor))
+
+
+
+# -- analyse: RK4's step limit for a tenfold-larger Gamma (moved here from 05_second_order_example) -------------
+
+STEP_LIMIT_GAMMA = (80.0, 80.0, 50.0)      # ten times the lesson's diag(8, 8, 5)
+STEP_LIMIT_BAND = (0.4, 0.6)               # accepted h*rho at the answer's dt: within 20 % of the limit 0.5
+
+
+@lru_cache(maxsize=None)
+def step_limit_run(dt: float):
+    """The lesson's example with :data:`STEP_LIMIT_GAMMA` and RK4 step ``dt``."""
+    return ml.simulate(Gamma=STEP_LIMIT_GAMMA, dt=dt)
+
+
+def step_limit() -> float:
+    """The dt at which ``h rho`` reaches the RK4 trust limit, scaled from a run at the lesson's dt."""
+    from ..core.simulation import H_RHO_LIMIT
+
+    base = step_limit_run(0.002)
+    return 0.002 * H_RHO_LIMIT / base.h_rho
+
+
+def _check_step_limit(answer):
+    value, problem = _as_number(answer, "the step dt in seconds")
+    if problem:
+        return False, problem
+    if value <= 0:
+        return False, "a time step is positive"
+    limit = step_limit()
+    if abs(value / MILLISECONDS - limit) <= 0.2 * limit:
+        return False, (f"{value:g} looks like milliseconds: dt is asked in seconds, and {value:g} ms is "
+                       f"{value / MILLISECONDS:g} s. Write it in seconds.")
+    if value > 2.0:
+        return False, f"dt = {value:g} s is more than a tenth of the 20 s run; look for a dt of a few hundredths"
+    res = step_limit_run(round(value, 6))
+    lo, hi = STEP_LIMIT_BAND
+    where = f"at dt = {value:g} s RK4 measures h·rho = {res.h_rho:.3g} (status {res.status})"
+    if lo <= res.h_rho <= hi:
+        return True, (f"{where}: right at the limit h·rho = 0.5, which RK4 reaches near dt = {limit:.3g} s. "
+                      "Ten times Gamma does not mean a step ten times smaller: the loop's fastest rate grows "
+                      "more slowly.")
+    if res.h_rho < lo:
+        return False, (f"{where}: still trustworthy, with room to spare. The question is where it STOPS being "
+                       "trustworthy (h·rho = 0.5); try larger steps and watch res.status and res.h_rho.")
+    return False, (f"{where}: past the limit 0.5, RK4 no longer vouches for its numbers"
+                   f"{' (status 2)' if res.status == 2 else ''}. Try smaller steps.")
+
+
+def solve_rk4_step_limit():
+    probe = ml.simulate(Gamma=[80, 80, 50])    # one run at the lesson's dt = 0.002 s
+    # for a given loop h rho grows in proportion to the step h: scale it to the limit 0.5
+    return probe.dt * 0.5 / probe.h_rho
+
+
+register(Exercise(
+    name="rk4_step_limit", notebook=NOTEBOOK, level="analyse",
+    prompt=("Make Gamma ten times larger, diag(80, 80, 50). Find the RK4 step dt (in s) at which the run stops being "
+            "trustworthy, i.e. h·rho reaches 0.5 (res.status turns 2); within 20 %."),
+    checker=_check_step_limit,
+    wrong_answers=(0.002, 0.0122, 0.12, 27.0),
+    hint="one step in seconds, e.g. answer = 0.01",
+    solution=solve_rk4_step_limit,
+))
 
 
 # -- transfer: the sign that repairs a miswired error junction --------------------------------------------------
@@ -267,9 +368,9 @@ def _check_repairing_sign(answer):
         return False, f"give the implemented sign s_b as one number, +1 or -1, got {short_repr(answer)}"
     right, b_p = _repairing_sign()
     if value == right:
-        return True, (f"s_b = {right:+g}: the junction x_m - x hands the law -e, so sigma_e changes sign and so does "
-                      "the law's right-hand side. Flipping s_b flips it back: the state [x, x_m, theta_hat] is the "
-                      "lesson's, sample for sample (the diagram's e output is its negative).")
+        return True, (f"the sign s_b = {right:+g}: the junction x_m - x hands the law -e, so sigma_e changes sign "
+                      "and so does the law's right-hand side. Flipping s_b flips it back: the state [x, x_m, "
+                      "theta_hat] is the lesson's, sample for sample (the diagram's e output is its negative).")
     if value == -right:
         return False, (f"with s_b = {-right:+g} the miswired law pushes theta_hat the wrong way: sigma_e has the "
                        "wrong sign, which is the wrong-sign loop of 04_wrong_sign, and it blows up near 1.44 s.")
@@ -278,9 +379,18 @@ def _check_repairing_sign(answer):
     return False, f"s_b is a sign: +1 or -1, not {value:g}. Which one undoes the junction's sign flip?"
 
 
+def solve_miswired_junction_sign():
+    b_p = ml.LESSON_EXAMPLE.b_p
+    # the junction x_m - x hands the law -e, so sigma_e and with it the law's right-hand side change sign:
+    # -s_b Gamma omega (-sigma_e) = -(-s_b) Gamma omega sigma_e, the correct law with the sign -s_b.
+    # The loop is the lesson's when -s_b = sgn b_p:
+    return -np.sign(b_p)
+
+
 register(Exercise(
     name="miswired_junction_sign", notebook=NOTEBOOK, level="transfer",
     prompt=("A colleague wires the error junction as ct.summing_junction(inputs=['x_m', '-x'], ...) in the lesson's "
             "loop (b_p = 2). Which implemented sign s_b makes the miswired diagram track exactly like the lesson's?"),
     checker=_check_repairing_sign, wrong_answers=(1.0, 0.0, 2.0),
-    hint="one number, e.g. answer = 1"))
+    hint="one number, e.g. answer = 1",
+    solution=solve_miswired_junction_sign))

@@ -95,12 +95,12 @@ def reveal(prediction, *shown) -> Revealed | None:
     if not show:
         return note
     try:
-        from IPython.display import display
+        from IPython.display import Pretty, display
     except ImportError:  # a plain script: print what can be printed
         for obj in (note, *shown):
             print(obj)
         return None
     display(note)
     for obj in shown:
-        display(obj)
+        display(Pretty(obj) if isinstance(obj, str) else obj)  # text as written, not as a quoted repr
     return None

@@ -137,7 +137,7 @@ def draw_block_diagram(ax, sign_b=None) -> BlockDiagram:
                                **_BLOCK_STYLE)
         ax.add_patch(patch)
         diagram.blocks[name] = patch
-        diagram.block_text[name] = ax.text(cx, cy, text, ha="center", va="center", fontsize=9.5, linespacing=1.5)
+        diagram.block_text[name] = ax.text(cx, cy, text, ha="center", va="center", fontsize=11, linespacing=1.45)
     junction = (8.65, 3.05)
     circle = Circle(junction, 0.28, facecolor=_COLOURS["error"], edgecolor="0.2", linewidth=1.3)
     ax.add_patch(circle)
@@ -145,7 +145,7 @@ def draw_block_diagram(ax, sign_b=None) -> BlockDiagram:
     diagram.block_text["error"] = ax.text(*junction, r"$\Sigma$", ha="center", va="center", fontsize=11)
     ax.text(junction[0] - 0.42, junction[1] + 0.12, "+", ha="center", va="bottom", fontsize=10)
     ax.text(junction[0] + 0.12, junction[1] + 0.34, "−", ha="left", va="bottom", fontsize=11)
-    ax.text(junction[0] + 0.34, junction[1] - 0.32, r"$e = x - x_m$", ha="left", va="top", fontsize=9)
+    ax.text(junction[0] + 0.34, junction[1] - 0.32, r"$e = x - x_m$", ha="left", va="top", fontsize=11)
 
     def wire(signal, points, arrow=True, dot_at=None):
         """A polyline through ``points``, arrowhead on the last segment, a junction dot at ``dot_at``."""
@@ -161,7 +161,7 @@ def draw_block_diagram(ax, sign_b=None) -> BlockDiagram:
             artists += ax.plot(*dot_at, "o", color="0.15", ms=3.5)
 
     def label(signal, xy, text, **kw):
-        diagram.signal_labels[signal] = ax.text(*xy, text, fontsize=10.5, color="#17407a", **kw)
+        diagram.signal_labels[signal] = ax.text(*xy, text, fontsize=12, color="#17407a", **kw)
 
     # r: the source on the left, to the reference model and to the controller's regressor
     ax.text(0.25, 4.2, r"$r(t)$", ha="left", va="center", fontsize=11)
@@ -248,7 +248,7 @@ def draw_block_wiring(ax) -> BlockWiring:
                             "reference_model: ct.ss\n" + r"$\dot x_m = A_m x_m + b_m b_0 r$"),
         "controller": (2.4, 3.1, 2.2, 1.1, "controller: ct.nlsys\n(static)  " + r"$u = \hat\theta^T\omega$"),
         "plant": (5.7, 3.1, 2.6, 1.1, "plant: ct.ss\n" + r"$\dot x = A_p x + b_p b_0 u$"),
-        "error": (8.7, 3.1, 1.9, 1.2, "error:\nct.summing_junction\n" + r"$e = x - x_m$"),
+        "error": (8.75, 3.1, 2.3, 1.3, "error:\nct.summing_\njunction  " + r"$e = x - x_m$"),
         "adaptive_law": (5.7, 0.85, 4.2, 1.1, r"adaptive_law: ct.nlsys, state $\hat\theta$" + "\n"
                          + r"$\dot{\hat\theta} = -s_b\Gamma\omega\sigma_e,\ \sigma_e = e^T P b_0$"),
     }
@@ -257,7 +257,7 @@ def draw_block_wiring(ax) -> BlockWiring:
                                **_BLOCK_STYLE)
         ax.add_patch(patch)
         wiring.blocks[name] = patch
-        wiring.block_text[name] = ax.text(cx, cy, text, ha="center", va="center", fontsize=8.5, linespacing=1.4)
+        wiring.block_text[name] = ax.text(cx, cy, text, ha="center", va="center", fontsize=10.5, linespacing=1.35)
 
     def wire(signal, points, into=None, dot_at=None):
         """A polyline through ``points`` with an arrowhead into block ``into`` (``None``: ends on another wire)."""
@@ -275,10 +275,10 @@ def draw_block_wiring(ax) -> BlockWiring:
 
     def label(signal, xy, **kw):
         text = {"r": "$r$", "u": "$u$", "x": "$x$", "x_m": "$x_m$", "e": "$e$", "theta_hat": r"$\hat\theta$"}[signal]
-        wiring.signal_labels[signal] = ax.text(*xy, text, fontsize=11, color="#17407a", **kw)
+        wiring.signal_labels[signal] = ax.text(*xy, text, fontsize=12, color="#17407a", **kw)
 
     # r: the interconnected system's input, to the model, the controller and the law
-    ax.text(0.15, 4.2, "input", ha="left", va="top", fontsize=7.5, color="0.35")
+    ax.text(0.15, 4.2, "input", ha="left", va="top", fontsize=10, color="0.35")
     wire("r", [(0.15, 4.3), (0.8, 4.3), (0.8, 5.15), (3.5, 5.15)], into="reference_model", dot_at=(0.8, 4.3))
     wire("r", [(0.8, 4.3), (0.8, 3.4), (1.3, 3.4)], into="controller", dot_at=(0.8, 3.4))
     wire("r", [(0.8, 3.4), (0.8, 1.15), (3.6, 1.15)], into="adaptive_law")
@@ -304,5 +304,5 @@ def draw_block_wiring(ax) -> BlockWiring:
     wiring.sources.update({"r": "input", "u": "controller", "x": "plant", "x_m": "reference_model", "e": "error",
                            "theta_hat": "adaptive_law"})
     ax.text(9.95, 0.05, "ct.interconnect joins each input to the output of the same name",
-            ha="right", va="bottom", fontsize=7.5, color="0.35")
+            ha="right", va="bottom", fontsize=10, color="0.35")
     return wiring
