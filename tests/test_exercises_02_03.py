@@ -1,6 +1,7 @@
 """The exercises of notebooks 02 and 03 (mrac_lesson/exercises/ex02_canonical_mrac_model.py and
 ex03_adaptive_law_and_proof.py): right answers pass, typical wrong answers fail with a message a student can act
-on, unreadable answers give a message, not a traceback."""
+on, unreadable answers give a message, not a traceback; the symbolic V_dot checker gives any answer its verdict
+at once."""
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from mrac_lesson.exercises import ex02_canonical_mrac_model as ex02
 from mrac_lesson.exercises import ex03_adaptive_law_and_proof as ex03
 
 NAMES_02 = ["matching_rows", "matching_new_plant", "error_model_rate", "closed_loop_rhs", "unmatchable_entries"]
-NAMES_03 = ["barbalat_conditions", "V_value", "P_by_hand", "sigma_e_coefficients", "gamma_hundredfold",
+NAMES_03 = ["barbalat_conditions", "V_dot_derivation", "V_value", "P_by_hand", "sigma_e_coefficients", "gamma_hundredfold",
             "failed_hypothesis"]
 NAMES = NAMES_02 + NAMES_03
 
@@ -44,12 +45,16 @@ RIGHT = {
     "closed_loop_rhs": [package_rhs, loop_by_loop_rhs],
     "unmatchable_entries": [[(1, 1)], (1, 1), [[1, 1]], np.array([[1, 1]])],
     "barbalat_conditions": [{"A", "B", "C"}, ["a", "b", "c"], "A, B, C", ("C", "B", "A")],
+    "V_dot_derivation": ["-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
+                         "-eQe/2 + sigma_e*theta_tilde_omega*(b_p - Abs(b_p)*sign(b_p))",
+                         "-1/2*e'Qe + b_p*sigma_e*theta_tilde'omega - |b_p|*s_b*sigma_e*theta_tilde'omega",
+                         "-0.5*eQe", "-eQe/2", "  -eQe / 2  "],
     "V_value": [0.289375, np.float64(0.289375), np.array(0.289375), 0.2894],
     "P_by_hand": [[[7 / 4, 1 / 4], [1 / 4, 3 / 16]], np.array([[1.75, 0.25], [0.25, 0.1875]]),
                   [[1.75, 0.25], [0.25, 0.18749]]],
     "sigma_e_coefficients": [[0.25, 0.1875], (1 / 4, 3 / 16)],
     "gamma_hundredfold": [{"settling": "same", "peak_u": "larger"}, {"settling": "About the same", "peak_u": "more"}],
-    "failed_hypothesis": [{"a": 3, "b": 1, "c": 2, "d": 4, "e": 5}, {"a": 3.0, "b": "1", "c": 2, "d": 4, "e": 5}],
+    "failed_hypothesis": [{"a": 3, "b": 4, "c": 5, "d": 1, "e": 2}, {"a": 3.0, "b": "4", "c": 5, "d": 1, "e": 2}],
 }
 
 
@@ -79,6 +84,8 @@ WRONG = [
     ("closed_loop_rhs", _law("diagonal Gamma"), "diagonal of Gamma"),
     ("closed_loop_rhs", ex02._wrong_rhs(error_sign=-1.0), "e = x - x_m"),
     ("closed_loop_rhs", ex02._wrong_rhs(plant_gain=False), "leaves out b_p"),
+    ("closed_loop_rhs", ex02._wrong_rhs(sigma="e1"), "your sigma_e is e_1, the first component"),
+    ("closed_loop_rhs", ex02._wrong_rhs(sigma="e_b0"), "P is missing"),
     ("closed_loop_rhs", lambda z, r, p: np.zeros(7), "differ from the package's"),
     ("unmatchable_entries", [], "refuses this plant"),
     ("unmatchable_entries", [(2, 1), (2, 2)], "last row"),
@@ -87,7 +94,32 @@ WRONG = [
     ("barbalat_conditions", {"A", "B"}, "C is needed"),
     ("barbalat_conditions", {"A", "B", "C", "E"}, "persistent excitation"),
     ("barbalat_conditions", {"B", "C", "D"}, "A is needed"),
-    ("V_value", -0.123125, "|b_p| belongs"),
+    ("V_value", -0.123125, "|b_p| = 2 belongs"),
+    ("V_value", -0.123125, "V cannot be negative"),
+    ("V_value", -0.289375, "V cannot be negative"),
+    ("V_value", -5.0, "V cannot be negative"),
+    ("V_value", 0.0, "neither is zero"),
+    ("V_dot_derivation", "-eQe + b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
+     "factor 1/2 is missing"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega + abs_b_p*s_b*sigma_e*theta_tilde_omega",
+     "law has a minus sign"),
+    ("V_dot_derivation", "-eQe/2 + 2*b_p*sigma_e*theta_tilde_omega", "instead of cancelling"),
+    ("V_dot_derivation", "-eQe/2 - b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
+     "sign of the error model's term"),
+    ("V_dot_derivation", "-eQe/2 + abs_b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
+     "carries b_p itself"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega - b_p*s_b*sigma_e*theta_tilde_omega",
+     "weights the parameter part by |b_p|, not b_p"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*sigma_e*theta_tilde_omega",
+     "s_b is missing"),
+    ("V_dot_derivation", "eQe/2", "wrong sign"),
+    ("V_dot_derivation", "-eQe/2 - abs_b_p*s_b*sigma_e*theta_tilde_omega", "term b_p sigma_e theta_tilde'omega is missing"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega", "parameter part is missing"),
+    ("V_dot_derivation", "-eQe/2 + sigma_e", "terms V_dot does not have"),
+    ("V_dot_derivation", "-abs_b_p*eQe/2", "no b_p, |b_p| or s_b in it"),
+    ("V_dot_derivation", "-eQe/2 + e1", "not one of the named scalars"),
+    ("V_dot_derivation", "9**9**9", "small whole ones"),
+    ("V_dot_derivation", "eQe/sigma_e", "divide by numbers only"),
     ("V_value", 0.18625, "weighted by |b_p|"),
     ("V_value", 11.333125, "Gamma^-1"),
     ("V_value", 0.57875, "1/2"),
@@ -101,10 +133,11 @@ WRONG = [
     ("sigma_e_coefficients", [1.75, 0.25], "first column"),
     ("sigma_e_coefficients", [0.125, 0.15625], "Q = I"),
     ("sigma_e_coefficients", [-1.0, 1.125], "other convention"),
-    ("gamma_hundredfold", {"settling": "shorter", "peak_u": "larger"}, "settling:"),
-    ("gamma_hundredfold", {"settling": "same", "peak_u": "smaller"}, "peak_u:"),
-    ("failed_hypothesis", {"a": 3, "b": 2, "c": 1, "d": 4, "e": 5}, "3 of 5 right"),
-    ("failed_hypothesis", {"a": 5, "b": 1, "c": 2, "d": 4, "e": 5}, "no single s_b"),
+    ("gamma_hundredfold", {"settling": "shorter", "peak_u": "larger"}, "does not fall steadily"),
+    ("gamma_hundredfold", {"settling": "same", "peak_u": "smaller"}, "peak |u| grows"),
+    ("failed_hypothesis", {"a": 3, "b": 5, "c": 4, "d": 1, "e": 2}, "3 of 5 right"),
+    ("failed_hypothesis", {"a": 5, "b": 4, "c": 5, "d": 1, "e": 2}, "no single s_b"),
+    ("failed_hypothesis", {"a": 3, "b": 4, "c": 5, "d": 4, "e": 2}, "A_m is not Hurwitz"),
 ]
 
 
@@ -133,7 +166,7 @@ def test_right_answers_are_accepted(name):
 def test_wrong_answers_say_what_is_wrong(name, answer, words):
     verdict = ml.exercises.check(name, answer)
     assert verdict.correct is False
-    assert words in verdict.message, verdict.message
+    assert words.lower() in verdict.message.lower(), verdict.message  # the verdict capitalises its first word
 
 
 def test_a_right_hand_side_that_breaks_is_reported_in_words():
@@ -141,7 +174,8 @@ def test_a_right_hand_side_that_breaks_is_reported_in_words():
         raise NameError("name 'omega' is not defined")
 
     verdict = ml.exercises.check("closed_loop_rhs", broken)
-    assert verdict.correct is False and "NameError" in verdict.message and "omega" in verdict.message
+    assert verdict.correct is False and "omega" in verdict.message and "stopped when called" in verdict.message
+    assert "NameError" not in verdict.message, "feedback names no Python exception"
     verdict = ml.exercises.check("closed_loop_rhs", lambda z, r, p: [1.0, 2.0])
     assert verdict.correct is False and "7 numbers" in verdict.message
     verdict = ml.exercises.check("closed_loop_rhs", lambda z, r, p: None)
@@ -182,7 +216,8 @@ def test_the_checkers_follow_the_package():
     V = 0.5 * e @ loop.P @ e + 0.5 * abs(loop.plant.b_p) * tt @ np.linalg.inv(loop.Gamma) @ tt
     assert np.isclose(ex03.v_case_value(), V) and ml.exercises.check("V_value", V).correct
     assert ex02.unmatchable() == [(1, 1)]
-    assert ex03.failed_hypotheses() == {"a": 3, "b": 1, "c": 2, "d": 4, "e": 5}
+    assert ex03.failed_hypotheses() == {"a": 3, "b": 4, "c": 5, "d": 1, "e": 2}
+    assert ex03.HYPOTHESES[1] == "A_m is Hurwitz" and "matching" in ex03.HYPOTHESES[2], "the lesson's order"
 
 
 def test_the_02_numeric_checkers_accept_four_significant_digits_as_their_prompts_say():
@@ -204,3 +239,39 @@ def test_the_gamma_exercise_measures_what_its_prompt_says():
     assert ex03.settling_time(res) == pytest.approx(t10)
     assert ex03.settling_time(res, threshold=10.0) == 0.0
     assert ex03.settling_time(res, threshold=1e-12) == float("inf")
+
+
+def test_the_V_dot_checker_reads_the_answer_for_both_signs_of_the_gain():
+    # a slip that is invisible for b_p > 0 (|b_p| where b_p belongs) is caught: the checker tries b_p < 0 too
+    slip = "-eQe/2 + abs_b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega"
+    parts, _, _ = ex03._v_dot_parts(slip)
+    assert parts[1][1] == 0 and parts[-1][1] == 2, parts
+    assert not ml.exercises.check("V_dot_derivation", slip).correct
+
+
+def test_the_V_dot_checker_takes_a_sympy_expression():
+    import sympy as sp
+
+    eQe, sigma_e, tw, b_p, s_b = sp.symbols("eQe sigma_e theta_tilde_omega b_p s_b")
+    right = -eQe / 2 + b_p * sigma_e * tw - sp.Abs(b_p) * s_b * sigma_e * tw
+    assert ml.exercises.check("V_dot_derivation", right).correct
+    assert not ml.exercises.check("V_dot_derivation", -eQe + b_p * sigma_e * tw - sp.Abs(b_p) * s_b * sigma_e * tw)
+
+
+@pytest.mark.parametrize("answer, words", [
+    ("x" * 500, "characters long"),
+    ("(" * 300 + "eQe" + ")" * 300, "characters long"),
+    ("9**9**9", "small whole ones"),
+    ("(eQe + sigma_e)**4**4", "small whole ones"),
+    ("(eQe + sigma_e + b_p)**4 * (eQe + s_b)**2", "far more factors"),
+    ("1/(eQe - eQe)", "divide by numbers only"),
+    ("1e400", "far too large"),
+    ("__import__('os').system('true')", "functions"),
+    ("eQe.real", "named scalars"),
+    ("lambda: eQe", "named scalars"),
+    ("e'Pe", "write the formula as Python would"),
+])
+def test_the_V_dot_checker_bounds_its_work_before_computing(answer, words):
+    # what could take long (a huge power, a long product, a long text) is refused from the syntax tree, in words
+    verdict = ml.exercises.check("V_dot_derivation", answer)
+    assert verdict.correct is False and words in verdict.message, verdict.message

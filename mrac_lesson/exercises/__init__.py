@@ -145,10 +145,10 @@ def _unknown(name) -> Verdict | None:
     return Verdict(name, False, f"there is no exercise called {short_repr(name)}; the exercises are: {known}")
 
 
-def _in_words(message: str, capital: bool = True) -> str:
-    """A checker's message without a leading verdict word (the verdict says it), capitalised or as written."""
-    message = _VERDICT_WORD.sub("", str(message), count=1)
-    return message[:1].upper() + message[1:] if capital else message
+def _in_words(message: str) -> str:
+    """A checker's message without a leading verdict word (the verdict says it); its first letter as written
+    (a message may begin with a symbol, ``e_dot``, whose case matters)."""
+    return _VERDICT_WORD.sub("", str(message), count=1)
 
 
 def check(name: str, answer) -> Verdict:
@@ -163,7 +163,7 @@ def check(name: str, answer) -> Verdict:
         correct, message = exercise.checker(answer)
     except Exception as exc:  # a reader's answer may be anything: say what could not be read, in words
         hint = f" Hint: {exercise.hint}" if exercise.hint else ""
-        said = _in_words(str(exc), capital=False) or "it is not in the form the exercise asks for"
+        said = _in_words(str(exc)) or "it is not in the form the exercise asks for"
         return Verdict(name, False, f"your answer could not be read: {said.rstrip('.')}.{hint}")
     return Verdict(name, bool(correct), _in_words(message))
 

@@ -9,7 +9,8 @@
   ``theta_x`` can match.
 
 Every checker compares the answer with values computed by the package (``matching_parameters``,
-``closed_loop_rhs``, ``ClosedLoop``), never with a number written here.
+``closed_loop_rhs``, ``ClosedLoop``), never with a number written here. Each exercise's worked solution is
+a function of this module (``*_solution``), shown by ``ml.exercises.solution(name)``.
 """
 
 from __future__ import annotations
@@ -60,16 +61,22 @@ def _check_matching_rows(answer):
     b0 = input_vector(ROWS_ORDER)
     changed = sorted(int(i) + 1 for i in np.flatnonzero(b0))          # the rows where b0 is not zero
     if rows == changed:
-        return True, (f"b0 theta_x^T is zero except in row {changed[0]}, so the first {ROWS_ORDER - 1} rows "
+        return True, (f"the outer product b0 theta_x^T is zero except in row {changed[0]}, so the first {ROWS_ORDER - 1} rows "
                       "of A_p must already equal those of A_m")
     if rows == [c - 1 for c in changed]:
         return False, (f"you seem to count rows from 0; count from 1: the last of {ROWS_ORDER} rows is row "
                        f"{ROWS_ORDER}")
     if len(rows) > 1:
-        return False, (f"b0 = {b0.astype(int).tolist()}^T has zeros in its first {ROWS_ORDER - 1} entries, so the "
+        return False, (f"the vector b0 = {b0.astype(int).tolist()}^T has zeros in its first {ROWS_ORDER - 1} entries, so the "
                        "outer product b0 theta_x^T has zero rows there: only one row can change")
     return False, (f"row {rows[0] if rows else '?'} is a chain row (x_i_dot = x_(i+1)) that the input never reaches; "
                    "the input enters where b0 has its 1")
+
+
+def matching_rows_solution():
+    b0 = input_vector(4)                       # [0, 0, 0, 1]
+    # row i of the outer product b0 theta_x^T is b0[i] * theta_x^T: zero except where b0 has its 1
+    return [int(i) + 1 for i in np.flatnonzero(b0)]
 
 
 register(Exercise(
@@ -81,6 +88,7 @@ register(Exercise(
     checker=_check_matching_rows,
     wrong_answers=([1, 2, 3, 4], [3], [1]),
     hint="a list of whole numbers such as [1, 2]",
+    solution=matching_rows_solution,
 ))
 
 
@@ -102,23 +110,30 @@ def _check_matching_new_plant(answer):
     star = new_plant_theta_star()
     b_p = NEW_PLANT["b_p"]
     if _close(theta, star):
-        return True, "theta_xi* = (a_i - a_mi) / b_p and theta_r* = b_m / b_p, with b_p = -0.5 itself"
+        return True, "each theta_xi* = (a_i - a_mi) / b_p and theta_r* = b_m / b_p, with b_p = -0.5 itself"
     if _close(theta, new_plant_theta_star(abs(b_p))):
         return False, ("every sign is flipped: you divided by |b_p| = 0.5, but the matching equations contain b_p "
                        "itself, which is negative here")
     if _close(theta, star * b_p):
         return False, "these are b_p theta*: divide by b_p = -0.5 to get theta*"
     if _close(theta[:2], -star[:2]) and _close(theta[2], star[2]):
-        return False, ("theta_r* is right; theta_x* has the wrong sign: the last row gives -a_i + b_p theta_xi* = "
+        return False, ("your theta_r* is right; theta_x* has the wrong sign: the last row gives -a_i + b_p theta_xi* = "
                        "-a_mi, so theta_xi* = (a_i - a_mi) / b_p (not a_mi - a_i)")
     if _close(theta[[1, 0, 2]], star):
         return False, "the numbers are right but in the wrong order: [theta_x1*, theta_x2*, theta_r*]"
     if _close(theta[:2], star[:2]):
-        return False, "theta_x* is right; theta_r* solves b_p theta_r* = b_m"
+        return False, "your theta_x* is right; theta_r* solves b_p theta_r* = b_m"
     if _close(theta[2], star[2]):
-        return False, "theta_r* is right; theta_x* solves the last row: -a_i + b_p theta_xi* = -a_mi"
-    return False, ("not yet: write the last row of A_p + b_p b0 theta_x^T = A_m entry by entry "
+        return False, "your theta_r* is right; theta_x* solves the last row: -a_i + b_p theta_xi* = -a_mi"
+    return False, ("write the last row of A_p + b_p b0 theta_x^T = A_m entry by entry "
                    "(-a_i + b_p theta_xi* = -a_mi), and b_p theta_r* = b_m")
+
+
+def matching_new_plant_solution():
+    a_p, b_p, a_m, b_m = np.array([3.0, 1.0]), -0.5, np.array([9.0, 6.0]), 9.0
+    theta_x = (a_p - a_m) / b_p                # the last row: -a_i + b_p theta_xi* = -a_mi
+    theta_r = b_m / b_p                        # b_p theta_r* = b_m
+    return np.append(theta_x, theta_r)         # ml.matching_parameters gives the same
 
 
 register(Exercise(
@@ -129,6 +144,7 @@ register(Exercise(
     checker=_check_matching_new_plant,
     wrong_answers=([-12.0, -10.0, 18.0], [-6.0, -5.0, 9.0], [-12.0, -10.0, -18.0]),
     hint="three numbers, e.g. [1.0, 2.0, 3.0]",
+    solution=matching_new_plant_solution,
 ))
 
 
@@ -158,7 +174,7 @@ def _check_error_model_rate(answer):
     omega = np.append(p["x"], p["r"])
     A_m, b_p, b0 = loop.model.A_m, loop.plant.b_p, input_vector(2)
     if _close(e_dot, right):
-        return True, "e_dot = A_m e + b_p b0 theta_tilde^T omega, and the first row is just e1_dot = e2"
+        return True, "the error model gives e_dot = A_m e + b_p b0 theta_tilde^T omega, whose first row is just e1_dot = e2"
     if _close(e_dot, A_m @ e + b_p * b0 * float(np.dot(p["theta_hat"], omega))):
         return False, ("you used theta_hat where the error model has theta_tilde = theta_hat - theta*, "
                        f"theta* = {loop.theta_star.tolist()}")
@@ -169,9 +185,18 @@ def _check_error_model_rate(answer):
     if _close(e_dot, -A_m @ e + b_p * b0 * float(np.dot(np.subtract(p["theta_hat"], loop.theta_star), omega))):
         return False, "the tracking error is e = x - x_m (plant minus model); you used x_m - x"
     if _close(e_dot[0], right[0]):
-        return False, "e1_dot is right; in e2_dot combine -4 e1 - 4 e2 with b_p theta_tilde^T omega"
-    return False, ("not yet: e = x - x_m, theta_tilde = theta_hat - theta*, omega = [x; r], then "
+        return False, "your e1_dot is right; in e2_dot combine -4 e1 - 4 e2 with b_p theta_tilde^T omega"
+    return False, ("first e = x - x_m, theta_tilde = theta_hat - theta*, omega = [x; r], then "
                    "e_dot = A_m e + b_p b0 theta_tilde^T omega")
+
+
+def error_model_rate_solution():
+    loop = ClosedLoop(LESSON_EXAMPLE)
+    x, x_m, theta_hat, r = np.array([0.3, 0.1]), np.array([0.2, 0.3]), np.array([0.5, -1.0, 1.0]), 1.0
+    e = x - x_m                                               # (0.1, -0.2)
+    theta_tilde = theta_hat - loop.theta_star                 # (2, 0.4, -1)
+    omega = np.append(x, r)                                   # (0.3, 0.1, 1)
+    return loop.model.A_m @ e + loop.plant.b_p * input_vector(2) * (theta_tilde @ omega)
 
 
 register(Exercise(
@@ -183,20 +208,22 @@ register(Exercise(
     checker=_check_error_model_rate,
     wrong_answers=([-0.2, 2.5], [-0.92, -0.32], [-0.2, 0.04], [0.2, -1.12]),
     hint="two numbers, e.g. [0.1, -0.2]",
+    solution=error_model_rate_solution,
 ))
 
 
 # ---------------------------------------------------------------------------------------------------------------
 # 4. analyse: the closed-loop right-hand side, by the reader
 
-def _rhs_variant(z, r, p, *, law="right", plant_gain=True, error_sign=1.0):
-    """The closed loop with one typical mistake (``law``: how theta_hat_dot is formed)."""
+def _rhs_variant(z, r, p, *, law="right", plant_gain=True, error_sign=1.0, sigma="e_P_b0"):
+    """The closed loop with one typical mistake (``law``: how theta_hat_dot is formed; ``sigma``: sigma_e)."""
     n = p.A_p.shape[0]
     x, x_m, theta_hat = z[:n], z[n:2 * n], z[2 * n:]
     b0 = input_vector(n)
     omega = np.append(x, r)
     u = float(theta_hat @ omega)
-    sigma_e = float(error_sign * (x - x_m) @ p.Pb0)
+    e = error_sign * (x - x_m)
+    sigma_e = float({"e_P_b0": e @ p.Pb0, "e1": e[0], "e_b0": e[-1]}[sigma])
     x_dot = p.A_p @ x + (p.b_p if plant_gain else 1.0) * b0 * u
     x_m_dot = p.A_m @ x_m + p.b_m * b0 * r
     scale, Gamma = {
@@ -237,6 +264,10 @@ _RHS_DIAGNOSES = {
     ("law", "diagonal Gamma"): ("you used only the diagonal of Gamma (elementwise product); Gamma is a matrix: "
                                 "use Gamma @ omega"),
     ("error_sign", -1.0): "your sigma_e has the wrong sign: e = x - x_m (plant minus model), sigma_e = e^T P b0",
+    ("sigma", "e1"): ("your sigma_e is e_1, the first component of the error alone; the filtered error weighs every "
+                      "component by P b0: sigma_e = e^T P b0, i.e. (x - x_m) @ p.Pb0"),
+    ("sigma", "e_b0"): ("your sigma_e is e^T b0, the last component of the error: P is missing, "
+                        "sigma_e = e^T P b0, i.e. (x - x_m) @ p.Pb0"),
     ("plant_gain", False): "your plant row leaves out b_p: x_dot = A_p x + b_p b0 u",
 }
 
@@ -252,8 +283,12 @@ def _rhs_mismatch(f, rng):
             r = float(rng.uniform(-1.5, 1.5))
             expected = np.empty(m)
             closed_loop_rhs(z, r, p, expected)
-            got = _numbers(f(z.copy(), r, p), (m,), f"z_dot for {description} as {m} numbers (3n + 1 with n = "
-                                                    f"{loop.order})")
+            try:
+                returned = f(z.copy(), r, p)
+            except Exception as exc:  # the reader's function: say where it stopped, in words
+                raise ValueError(f"your function stopped when called for {description}: {exc}") from None
+            got = _numbers(returned, (m,), f"z_dot for {description} as {m} numbers (3n + 1 with n = "
+                                           f"{loop.order})")
             if _close(got, expected, 1e-9):
                 continue
             for (key, value), message in _RHS_DIAGNOSES.items():
@@ -286,6 +321,21 @@ def _wrong_rhs(**mistake):
     return f
 
 
+def closed_loop_rhs_solution():
+    def rhs(z, r, p):
+        n = p.A_p.shape[0]
+        x, x_m, theta_hat = z[:n], z[n:2 * n], z[2 * n:]
+        b0 = input_vector(n)
+        omega = np.append(x, r)                     # regressor [x; r]
+        u = theta_hat @ omega                       # control
+        sigma_e = (x - x_m) @ p.Pb0                 # filtered error e^T P b0
+        x_dot = p.A_p @ x + p.b_p * b0 * u          # the simulated plant knows b_p
+        x_m_dot = p.A_m @ x_m + p.b_m * b0 * r
+        theta_hat_dot = -p.sign_b * (p.Gamma @ omega) * sigma_e   # the law knows only the sign s_b
+        return np.concatenate([x_dot, x_m_dot, theta_hat_dot])
+    return rhs
+
+
 register(Exercise(
     name="closed_loop_rhs", notebook=NOTEBOOK, level="analyse",
     prompt=("Write the closed loop's right-hand side yourself: a function f(z, r, p) returning z_dot for "
@@ -294,8 +344,10 @@ register(Exercise(
             "must agree to rounding (relative 1e-9)."),
     checker=_check_closed_loop_rhs,
     wrong_answers=(_wrong_rhs(law="no sign"), _wrong_rhs(law="|b_p|"), _wrong_rhs(law="b_p"),
-                   _wrong_rhs(law="no Gamma"), _wrong_rhs(law="diagonal Gamma"), _wrong_rhs(error_sign=-1.0)),
+                   _wrong_rhs(law="no Gamma"), _wrong_rhs(law="diagonal Gamma"), _wrong_rhs(error_sign=-1.0),
+                   _wrong_rhs(sigma="e1"), _wrong_rhs(sigma="e_b0")),
     hint="a function of (z, r, p) returning an array of 3n + 1 numbers",
+    solution=closed_loop_rhs_solution,
 ))
 
 
@@ -338,7 +390,7 @@ def _check_unmatchable_entries(answer):
     except MatchingError:
         refused = True
     if entries == right:
-        return True, ("b_p b0 theta_x^T only writes into the last row, so the first row of A_p must already "
+        return True, ("the product b_p b0 theta_x^T only writes into the last row, so the first row of A_p must already "
                       "equal A_m's; here it does not, and ml.matching_parameters refuses this plant"
                       + ("" if refused else " (it should; please report)"))
     if entries == [(i - 1, j - 1) for i, j in right]:
@@ -356,6 +408,16 @@ def _check_unmatchable_entries(answer):
     return False, "some entries are missing: check every entry of the first row"
 
 
+def unmatchable_entries_solution():
+    A_p = np.array([[-1.0, 1.0], [0.0, -2.0]])
+    A_m = companion_matrix([4.0, 4.0])
+    gap = A_p - A_m
+    # b_p b0 theta_x^T writes into the last row only, where theta_x sets both entries freely;
+    # the entries of the other rows that differ can never be matched
+    rows, cols = np.nonzero(gap[:-1])
+    return [(int(i) + 1, int(j) + 1) for i, j in zip(rows, cols)]
+
+
 register(Exercise(
     name="unmatchable_entries", notebook=NOTEBOOK, level="transfer",
     prompt=("A plant x_dot = A_p x + b_p b0 u with A_p = [[-1, 1], [0, -2]], b_p = 2 and b0 = [0, 1]^T (not in "
@@ -365,4 +427,5 @@ register(Exercise(
     checker=_check_unmatchable_entries,
     wrong_answers=([], [(2, 1), (2, 2)], [(1, 1), (1, 2)], [(0, 0)]),
     hint="a list of (row, column) pairs such as [(2, 1)]",
+    solution=unmatchable_entries_solution,
 ))

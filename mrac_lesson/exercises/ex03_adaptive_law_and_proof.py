@@ -1,13 +1,16 @@
-"""Exercises of ``03_adaptive_law_and_proof``: Barbalat, ``V``, ``P`` by hand, ``sigma_e``, the gain, the hypotheses.
+"""Exercises of ``03_adaptive_law_and_proof``: Barbalat, ``V_dot``, ``V``, ``P``, ``sigma_e``, the gain, the hypotheses.
 
-* ``barbalat_conditions`` (recall): the three facts about ``V`` that give ``V_dot -> 0``;
+* ``barbalat_conditions`` (recall): the three facts the lesson's Barbalat argument uses to give ``e -> 0``;
+* ``V_dot_derivation`` (apply): ``V_dot`` derived by the reader, as a formula in named scalars, checked
+  symbolically for both signs of ``b_p`` (sympy, with the work bounded);
 * ``V_value`` (apply): ``V`` for a given ``e`` and ``theta_tilde`` with a negative gain;
 * ``P_by_hand`` (apply): ``P`` for ``Q = diag(2, 1)`` and the lesson's ``A_m``;
 * ``sigma_e_coefficients`` (apply): the coefficients of ``sigma_e = e^T P b0`` for that ``P``;
 * ``gamma_hundredfold`` (analyse): what a further tenfold ``Gamma`` does to the transient;
 * ``failed_hypothesis`` (transfer): which hypothesis of the theorem each scenario breaks.
 
-The expected values come from the package (:func:`~mrac_lesson.design.lyapunov_matrix`,
+Each exercise's worked solution is a function of this module (``*_solution``), shown by
+``ml.exercises.solution(name)``. The expected values come from the package (:func:`~mrac_lesson.design.lyapunov_matrix`,
 :func:`~mrac_lesson.diagnostics.compute_diagnostics`, :func:`~mrac_lesson.simulate`,
 :class:`~mrac_lesson.systems.SignDefiniteSet`, :func:`~mrac_lesson.design.is_hurwitz`,
 :func:`~mrac_lesson.design.matching_parameters`), never typed in.
@@ -15,6 +18,7 @@ The expected values come from the package (:func:`~mrac_lesson.design.lyapunov_m
 
 from __future__ import annotations
 
+import ast
 import re
 from functools import lru_cache
 
@@ -41,20 +45,21 @@ def _close(a, b, tol=1e-6) -> bool:
 # 1. recall: Barbalat's lemma
 
 BARBALAT_OPTIONS = {
-    "A": "V is bounded below",
-    "B": "V_dot <= 0",
-    "C": "V_ddot is bounded (V_dot is uniformly continuous)",
+    "A": "e is in L2: the integral of e'Qe from 0 to infinity is at most 2 V(0)",
+    "B": "e is in L-infinity (bounded)",
+    "C": "e_dot is bounded",
     "D": "theta_tilde -> 0",
     "E": "the command r is persistently exciting",
 }
 _BARBALAT_RIGHT = {"A", "B", "C"}
 _BARBALAT_WHY = {
-    "A": "without a lower bound, V could decrease for ever and V_dot need not vanish",
-    "B": "V_dot <= 0 is what makes V converge (bounded below and non-increasing)",
-    "C": ("without a bound on V_ddot, V_dot can keep returning in ever narrower spikes whose total area is finite; "
-          "a bounded V_ddot rules this out"),
-    "D": "theta_tilde -> 0 is not needed (and does not hold under a step command): the lemma is about V_dot",
-    "E": "persistent excitation is what parameter convergence needs, not what V_dot -> 0 needs",
+    "A": ("integrating V_dot = -1/2 e'Qe gives the integral of e'Qe at most 2 V(0), so e is in L2: without it "
+          "nothing makes e small on average"),
+    "B": "e bounded (in L-infinity) comes from V(t) <= V(0)",
+    "C": ("without a bound on e_dot, e could keep returning in ever narrower spikes of finite total energy; "
+          "e_dot = A_m e + b_p b0 theta_tilde'omega is bounded because every signal is"),
+    "D": "theta_tilde -> 0 is not needed (and does not hold under a step command): the argument is about e",
+    "E": "persistent excitation is what parameter convergence needs, not what e -> 0 needs",
 }
 
 
@@ -70,26 +75,267 @@ def _check_barbalat(answer):
     if unknown or not letters:
         raise ValueError(f"choose among the letters {', '.join(BARBALAT_OPTIONS)}; got {sorted(unknown) or 'none'}")
     if letters == _BARBALAT_RIGHT:
-        return True, ("V bounded below and non-increasing converges; a bounded V_ddot makes V_dot uniformly "
-                      "continuous; together they give V_dot -> 0, hence e'Qe -> 0 and e -> 0")
+        return True, ("with e in L2 and in L-infinity and e_dot bounded, Barbalat's lemma gives e -> 0. The estimates "
+                      "need not converge, and no special command is needed")
     missing = sorted(_BARBALAT_RIGHT - letters)
     extra = sorted(letters - _BARBALAT_RIGHT)
     parts = [f"{k} is needed: {_BARBALAT_WHY[k]}" for k in missing] + [f"{k}: {_BARBALAT_WHY[k]}" for k in extra]
     return False, "; ".join(parts)
 
 
+def barbalat_conditions_solution():
+    # V_dot = -1/2 e'Qe <= 0, integrated from 0 to infinity: the integral of e'Qe is at most 2 V(0), e in L2  (A)
+    # V(t) <= V(0) bounds e                                                                        (B)
+    # every signal is bounded, so e_dot = A_m e + b_p b0 theta_tilde' omega is bounded              (C)
+    # Barbalat's lemma: e in L2 and L-infinity with e_dot bounded gives e -> 0 (no theta_tilde -> 0, no PE)
+    return {"A", "B", "C"}
+
+
 register(Exercise(
     name="barbalat_conditions", notebook=NOTEBOOK, level="recall",
-    prompt=("Barbalat's lemma, as the proof uses it, concludes V_dot -> 0 from three facts about V. Which three? "
+    prompt=("The lesson concludes e -> 0 with Barbalat's lemma from three facts. Which three? "
             + "; ".join(f"{k}) {v}" for k, v in BARBALAT_OPTIONS.items()) + ". Give the letters as a set."),
     checker=_check_barbalat,
     wrong_answers=({"A", "B"}, {"A", "B", "C", "E"}, {"B", "C", "D"}),
     hint="a set of letters such as {'A', 'D'}",
+    solution=barbalat_conditions_solution,
 ))
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# 2. apply: V for a given e and theta_tilde
+# 2. apply: V_dot derived by the reader, checked symbolically
+
+#: The scalars a V_dot may be written in, with what each stands for.
+V_DOT_SYMBOLS = {
+    "eQe": "e'Qe",
+    "sigma_e": "sigma_e = e'P b0",
+    "theta_tilde_omega": "theta_tilde'omega",
+    "b_p": "the plant's gain",
+    "abs_b_p": "|b_p|, also written abs(b_p)",
+    "s_b": "sgn(b_p), also written sign(b_p)",
+}
+#: Bounds on what the checker reads, so that any answer gets its verdict at once.
+V_DOT_MAX_CHARS = 400
+V_DOT_MAX_NODES = 160
+V_DOT_MAX_DEGREE = 4
+V_DOT_MAX_CONSTANT = 1e6
+
+
+def _read_v_dot(answer):
+    """The reader's ``V_dot`` as a syntax tree of allowed pieces only (names, numbers, + - * / and small powers).
+
+    Nothing is evaluated: the text is parsed by :mod:`ast` and every node is checked, so a huge power or an
+    unknown name gets words, not a long computation.
+    """
+    if isinstance(answer, (bool, type(None))) or not isinstance(answer, (str, int, float)) and \
+            type(answer).__module__.split(".")[0] != "sympy":
+        raise ValueError("give V_dot as text, a formula in " + ", ".join(V_DOT_SYMBOLS)
+                         + ", e.g. \"2*eQe - b_p*sigma_e\"")
+    text = str(answer).strip()
+    for written, name in (("e'Qe", "eQe"), ("e^TQe", "eQe"), ("theta_tilde'omega", "theta_tilde_omega"),
+                          ("|b_p|", "abs_b_p")):
+        text = text.replace(written, name)  # the notebook's own way of writing them, read as the names
+    if not text:
+        raise ValueError("the formula is empty")
+    if len(text) > V_DOT_MAX_CHARS:
+        raise ValueError(f"the formula is {len(text)} characters long; V_dot fits in well under "
+                         f"{V_DOT_MAX_CHARS}: simplify it")
+    try:
+        tree = ast.parse(text.replace("^", "**"), mode="eval")
+    except (SyntaxError, ValueError, MemoryError, RecursionError):
+        raise ValueError(f"{text!r}: write the formula as Python would, with * for products and only the named "
+                         "scalars, e.g. \"-eQe/2 + b_p*sigma_e\"") from None
+    nodes = sum(1 for _ in ast.walk(tree))
+    if nodes > V_DOT_MAX_NODES:
+        raise ValueError("the formula is too long to be V_dot: simplify it")
+    return tree.body
+
+
+def _v_dot_expression(node, names):
+    """The sympy polynomial of an allowed syntax tree (degree at most ``V_DOT_MAX_DEGREE``); a ValueError otherwise."""
+    import sympy as sp
+
+    def build(n):
+        if isinstance(n, ast.Constant) and isinstance(n.value, (int, float)) and not isinstance(n.value, bool):
+            if not abs(n.value) <= V_DOT_MAX_CONSTANT:
+                raise ValueError(f"the number {n.value!r} is far too large to appear in V_dot")
+            return sp.Rational(repr(n.value)) if isinstance(n.value, float) else sp.Integer(n.value), 0
+        if isinstance(n, ast.Name):
+            if n.id not in names:
+                raise ValueError(f"{n.id!r} is not one of the named scalars: write V_dot in "
+                                 + ", ".join(V_DOT_SYMBOLS))
+            return names[n.id], 1
+        if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and len(n.args) == 1 and not n.keywords \
+                and isinstance(n.args[0], ast.Name) and n.args[0].id == "b_p":
+            if n.func.id in ("abs", "Abs"):
+                return names["abs_b_p"], 1
+            if n.func.id in ("sign", "sgn"):
+                return names["s_b"], 1
+        if isinstance(n, ast.Call):
+            raise ValueError("the only functions V_dot needs are abs(b_p) and sign(b_p); write the rest with "
+                             "the named scalars and + - * /")
+        if isinstance(n, ast.UnaryOp) and isinstance(n.op, (ast.USub, ast.UAdd)):
+            value, degree = build(n.operand)
+            return (-value if isinstance(n.op, ast.USub) else value), degree
+        if isinstance(n, ast.BinOp) and isinstance(n.op, ast.Pow):
+            base, degree = build(n.left)
+            exponent = n.right
+            sign = 1
+            if isinstance(exponent, ast.UnaryOp) and isinstance(exponent.op, ast.USub):
+                sign, exponent = -1, exponent.operand
+            if not (isinstance(exponent, ast.Constant) and isinstance(exponent.value, int)
+                    and not isinstance(exponent.value, bool) and abs(exponent.value) <= 4):
+                raise ValueError("V_dot needs no powers beyond small whole ones (at most 4)")
+            power = sign * exponent.value
+            if power < 0 and degree > 0:
+                raise ValueError("V_dot has no negative powers of the named scalars")
+            return base ** power, degree * abs(power)
+        if isinstance(n, ast.BinOp) and isinstance(n.op, (ast.Add, ast.Sub, ast.Mult, ast.Div)):
+            (left, dl), (right, dr) = build(n.left), build(n.right)
+            if isinstance(n.op, ast.Add):
+                return left + right, max(dl, dr)
+            if isinstance(n.op, ast.Sub):
+                return left - right, max(dl, dr)
+            if isinstance(n.op, ast.Mult):
+                return left * right, dl + dr
+            if dr > 0:
+                raise ValueError("V_dot has no division by e'Qe, sigma_e, theta_tilde'omega or the gains: divide "
+                                 "by numbers only")
+            if right == 0:
+                raise ValueError("the formula divides by zero")
+            return left / right, dl
+        raise ValueError("write V_dot with the named scalars, numbers and + - * / only")
+
+    value, degree = build(node)
+    if degree > V_DOT_MAX_DEGREE:
+        raise ValueError("the formula has products of far more factors than V_dot has: simplify it")
+    return value
+
+
+def _v_dot_parts(answer):
+    """The reader's ``V_dot`` minus ``-1/2 e'Qe``, for ``b_p > 0`` and ``b_p < 0``: ``{sign: (c_eQe, c_mix, rest)}``.
+
+    ``b_p = s |b_p|`` and ``s_b = s`` are substituted for ``s = +1`` and ``s = -1``; what is left is split into
+    a multiple of ``e'Qe``, a multiple (in ``|b_p|``) of ``sigma_e theta_tilde'omega``, and the rest.
+    """
+    import sympy as sp
+
+    eQe, sigma, tw = sp.symbols("eQe sigma_e theta_tilde_omega", real=True)
+    m = sp.Symbol("abs_b_p", positive=True)
+    b_p, s_b = sp.symbols("b_p s_b", real=True)
+    names = {"eQe": eQe, "sigma_e": sigma, "theta_tilde_omega": tw, "b_p": b_p, "abs_b_p": m, "s_b": s_b}
+    expression = _v_dot_expression(_read_v_dot(answer), names)
+    out = {}
+    for s in (1, -1):
+        gap = sp.expand(expression.subs({b_p: s * m, s_b: s}, simultaneous=True) + eQe / 2)
+        c_eQe, c_mix, rest = sp.Integer(0), sp.Integer(0), sp.Integer(0)
+        for term in sp.Add.make_args(gap):
+            if not (term / eQe).free_symbols & {eQe, sigma, tw}:
+                c_eQe += term / eQe
+            elif not (term / (sigma * tw)).free_symbols & {eQe, sigma, tw}:
+                c_mix += term / (sigma * tw)
+            else:
+                rest += term
+        out[s] = (sp.expand(c_eQe), sp.expand(c_mix / m), rest)
+    return out, expression.free_symbols, names
+
+
+_MIX_SLIPS = {
+    # (mixed-term coefficient / |b_p| for b_p > 0, for b_p < 0): what the reader did
+    (2, -2): ("your two mixed terms add up to 2 b_p sigma_e theta_tilde'omega instead of cancelling: the law has a "
+              "minus sign, theta_hat_dot = -s_b Gamma omega sigma_e, so the parameter part is "
+              "-|b_p| s_b sigma_e theta_tilde'omega"),
+    (-2, 2): ("the sign of the error model's term is off: e_dot = A_m e + b_p b0 theta_tilde'omega puts "
+              "+b_p sigma_e theta_tilde'omega into e'P e_dot"),
+    (0, 2): ("your mixed terms cancel only for a positive gain: the error model carries b_p itself (the plant "
+             "multiplies u by b_p), not |b_p|; the magnitude |b_p| enters only through V"),
+    (-1, 1): ("the error model's term b_p sigma_e theta_tilde'omega is missing: insert e_dot = A_m e + "
+              "b_p b0 theta_tilde'omega into e'P e_dot"),
+    (1, -1): ("the parameter part is missing: d/dt of 1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde is "
+              "|b_p| theta_tilde' Gamma^-1 theta_hat_dot, with the law inserted"),
+}
+_WITHOUT_S_B = ("your mixed terms cancel only for a positive gain: the law's sign s_b is missing; the parameter "
+                "part is -|b_p| s_b sigma_e theta_tilde'omega")
+_B_P_IN_V = ("your mixed terms cancel only for a positive gain: V weights the parameter part by |b_p|, not b_p "
+             "(with b_p < 0 that V would not be positive), so the parameter part is -|b_p| s_b sigma_e "
+             "theta_tilde'omega")
+
+
+def _check_V_dot(answer):
+    import sympy as sp
+
+    parts, used, names = _v_dot_parts(answer)
+    (e_plus, m_plus, r_plus), (e_minus, m_minus, r_minus) = parts[1], parts[-1]
+    problems = []
+    if r_plus != 0 or r_minus != 0:
+        problems.append("it has terms V_dot does not have (V_dot is a multiple of e'Qe plus multiples of "
+                        "sigma_e theta_tilde'omega)")
+    if e_plus != e_minus or not e_plus.is_number:
+        problems.append("the dissipation term is -1/2 e'Qe: a fixed number times e'Qe, with no b_p, |b_p| or s_b "
+                        "in it")
+    elif e_plus == sp.Rational(-1, 2):
+        problems.append("the factor 1/2 is missing: d/dt 1/2 e'Pe = e'P e_dot, and e'P A_m e = "
+                        "1/2 e'(A_m'P + P A_m)e = -1/2 e'Qe")
+    elif e_plus == 1:
+        problems.append("the dissipation term has the wrong sign: A_m'P + P A_m = -Q, so it is -1/2 e'Qe")
+    elif e_plus == sp.Rational(1, 2):
+        problems.append("there is no e'Qe term: the tracking part gives the dissipation term -1/2 e'Qe")
+    elif e_plus != 0:
+        problems.append(f"the dissipation term should be -1/2 e'Qe; yours is {e_plus - sp.Rational(1, 2)} e'Qe")
+    key = (m_plus, m_minus)
+    if key != (0, 0):
+        if key == (0, -2):
+            problems.append(_B_P_IN_V if names["s_b"] in used else _WITHOUT_S_B)
+        elif all(k.is_number for k in key) and (int(m_plus), int(m_minus)) == key and \
+                (int(m_plus), int(m_minus)) in _MIX_SLIPS:
+            problems.append(_MIX_SLIPS[(int(m_plus), int(m_minus))])
+        else:
+            problems.append("the two mixed terms should cancel for either sign of b_p: the error model gives "
+                            "+b_p sigma_e theta_tilde'omega, the law -|b_p| s_b sigma_e theta_tilde'omega")
+    if problems:
+        return False, "; ".join(problems)
+    if used & {names["s_b"], names["abs_b_p"], names["b_p"]}:
+        return True, ("V_dot = -1/2 e'Qe + b_p sigma_e theta_tilde'omega - |b_p| s_b sigma_e theta_tilde'omega, "
+                      "and |b_p| s_b = b_p cancels the mixed terms, for either sign of b_p")
+    return True, ("V_dot = -1/2 e'Qe. Can you also write the line before it, with the two mixed terms "
+                  "b_p sigma_e theta_tilde'omega and -|b_p| s_b sigma_e theta_tilde'omega? That line is where the "
+                  "sign is used")
+
+
+def V_dot_derivation_solution():
+    # tracking part: d/dt 1/2 e'Pe = e'P e_dot = e'P A_m e + b_p (e'P b0) theta_tilde'omega
+    #                = -1/2 e'Qe + b_p sigma_e theta_tilde'omega        (e'P A_m e = 1/2 e'(A_m'P + P A_m)e)
+    tracking = "-eQe/2 + b_p*sigma_e*theta_tilde_omega"
+    # parameter part: d/dt 1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde = |b_p| theta_tilde' Gamma^-1 theta_hat_dot,
+    #                 with theta_hat_dot = -s_b Gamma omega sigma_e: Gamma^-1 Gamma = I
+    parameter = "-abs_b_p*s_b*sigma_e*theta_tilde_omega"
+    return f"{tracking} + ({parameter})"
+
+
+register(Exercise(
+    name="V_dot_derivation", notebook=NOTEBOOK, level="apply",
+    prompt=("Differentiate V = 1/2 e'Pe + 1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde along the loop (the error "
+            "model and the law theta_hat_dot = -s_b Gamma omega sigma_e inserted) and give V_dot as text, a formula "
+            "in the scalars " + ", ".join(f"{k} ({v})" for k, v in V_DOT_SYMBOLS.items())
+            + ". Write the line before the mixed terms cancel."),
+    checker=_check_V_dot,
+    wrong_answers=(
+        "-eQe + b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",      # the 1/2 lost
+        "-eQe/2 + b_p*sigma_e*theta_tilde_omega + abs_b_p*s_b*sigma_e*theta_tilde_omega",    # the law's minus lost
+        "-eQe/2 + abs_b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",  # |b_p| for b_p
+        "-eQe/2 + b_p*sigma_e*theta_tilde_omega - b_p*s_b*sigma_e*theta_tilde_omega",        # b_p in V for |b_p|
+        "-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*sigma_e*theta_tilde_omega",        # s_b left out
+        "eQe/2",                                                                              # sign of e'Qe
+        "-eQe/2 - abs_b_p*s_b*sigma_e*theta_tilde_omega",                                    # error model's term lost
+    ),
+    hint=("a formula as text, e.g. \"2*eQe - b_p*sigma_e\", in eQe, sigma_e, theta_tilde_omega, b_p, abs_b_p, "
+          "s_b"),
+    solution=V_dot_derivation_solution,
+))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# 3. apply: V for a given e and theta_tilde
 
 V_RTOL = 1e-3   # V to 4 significant digits, as the prompt asks
 V_CASE = dict(changes=dict(b_p=-2.0, sign_b=-1.0), e=(0.4, -0.2), theta_tilde=(1.0, -0.5, 0.5))
@@ -120,7 +366,8 @@ def _check_V_value(answer):
                       f"{abs(b_p) * param:.6g}"
                       f" = {right:.6g}: positive, as a Lyapunov function must be")
     candidates = [
-        (state + b_p * param, "you used b_p = -2 where |b_p| belongs: V must be positive, and |b_p| = 2"),
+        (state + b_p * param, ("V cannot be negative, and yours is: you used b_p = -2 where |b_p| = 2 belongs "
+                               "(V carries |b_p| = s_b b_p so that its parameter part is never negative)")),
         (state + param, "the parameter part is weighted by |b_p| = 2: 1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde"),
         (state + abs(b_p) * 0.5 * tt @ loop.Gamma @ tt, "use Gamma^-1, not Gamma, in the parameter part"),
         (2 * right, "you left out the factors 1/2"),
@@ -130,11 +377,27 @@ def _check_V_value(answer):
     for candidate, message in candidates:
         if np.isclose(value, candidate, rtol=V_RTOL, atol=0):
             return False, message
+    if value < 0:
+        return False, ("V cannot be negative: 1/2 e'Pe >= 0 because P > 0, and 1/2 |b_p| theta_tilde' Gamma^-1 "
+                       "theta_tilde >= 0 because |b_p| > 0 and Gamma > 0; check the signs in your sum")
+    if value == 0:
+        return False, "V is zero only at e = 0 and theta_tilde = 0, and here neither is zero"
     if np.isclose(value, right, rtol=0.02, atol=0):
         return False, (f"close, but rounded too coarsely: {value:g} is within 2 % of V. Give V to 4 significant "
                        "digits (or exactly); the arithmetic is right so far")
-    return False, (f"not yet: the tracking part 1/2 e'Pe is {state:.4g}; check the parameter part "
+    return False, (f"the tracking part 1/2 e'Pe is {state:.4g}; check the parameter part "
                    "1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde with Gamma = diag(8, 8, 5)")
+
+
+def V_value_solution():
+    e = np.array([0.4, -0.2])
+    theta_tilde = np.array([1.0, -0.5, 0.5])
+    P = np.array([[9 / 8, 1 / 8], [1 / 8, 5 / 32]])
+    Gamma = np.diag([8.0, 8.0, 5.0])
+    b_p = -2.0
+    tracking_part = 0.5 * e @ P @ e                                                    # 0.083125
+    parameter_part = 0.5 * abs(b_p) * theta_tilde @ np.linalg.inv(Gamma) @ theta_tilde   # 0.20625: |b_p|, not b_p
+    return tracking_part + parameter_part
 
 
 register(Exercise(
@@ -143,13 +406,14 @@ register(Exercise(
             "Gamma = diag(8, 8, 5). Compute V for e = (0.4, -0.2) and theta_tilde = (1, -0.5, 0.5), to 4 "
             "significant digits (or exactly)."),
     checker=_check_V_value,
-    wrong_answers=(-0.123125, 0.18625, 11.333125, 0.57875),
+    wrong_answers=(-0.123125, 0.18625, 11.333125, 0.57875, -0.289375),
     hint="one number, e.g. 0.5",
+    solution=V_value_solution,
 ))
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# 3. apply: P by hand for Q = diag(2, 1)
+# 4. apply: P by hand for Q = diag(2, 1)
 
 P_Q = np.diag([2.0, 1.0])
 
@@ -192,6 +456,15 @@ def _check_P_by_hand(answer):
                    "distinct entries of A_m'P + PA_m = -Q and solve for p12, p22, p11")
 
 
+def P_by_hand_solution():
+    # P = [[p1, p2], [p2, p3]]; the distinct entries of A_m'P + P A_m for A_m = [[0, 1], [-4, -4]] are
+    # (1,1): -8 p2,   (2,2): 2 p2 - 8 p3,   (1,2): p1 - 4 p2 - 4 p3;   set them to -2, -1, 0 (Q = diag(2, 1))
+    p2 = 2 / 8
+    p3 = (1 + 2 * p2) / 8
+    p1 = 4 * p2 + 4 * p3
+    return np.array([[p1, p2], [p2, p3]])          # [[7/4, 1/4], [1/4, 3/16]]
+
+
 register(Exercise(
     name="P_by_hand", notebook=NOTEBOOK, level="apply",
     prompt=("Solve A_m' P + P A_m = -Q by hand for the lesson's A_m = [[0, 1], [-4, -4]] and Q = diag(2, 1). "
@@ -203,18 +476,20 @@ register(Exercise(
         [[1.75, 0.5], [0.0, 0.1875]],                 # asymmetric: 2 p12 written once
     ),
     hint="a 2 x 2 matrix such as [[1, 0], [0, 1]]",
+    solution=P_by_hand_solution,
 ))
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# 4. apply: sigma_e for that P
+# 5. apply: sigma_e for that P
 
 def _check_sigma_e(answer):
     c = _numbers(answer, (2,), "the two coefficients [c1, c2] of sigma_e = c1 e1 + c2 e2")
     P = p_case()
     right = P @ input_vector(2)
     if _close(c, right):
-        return True, (f"sigma_e = e'P b0 = {right[0]:g} e1 + {right[1]:g} e2: b0 = [0, 1]' picks the last column "
+        return True, (f"the filtered error is sigma_e = e'P b0 = {right[0]:g} e1 + {right[1]:g} e2: "
+                      "b0 = [0, 1]' picks the last column "
                       "of P")
     if _close(c, P @ np.array([1.0, 0.0])):
         return False, "that is the first column of P; b0 = [0, 1]' picks the last column"
@@ -225,6 +500,12 @@ def _check_sigma_e(answer):
     return False, "sigma_e = e'P b0: multiply P by b0 = [0, 1]' (the P of the previous exercise)"
 
 
+def sigma_e_coefficients_solution():
+    A_m = companion_matrix([4.0, 4.0])
+    P = lyapunov_matrix(A_m, np.diag([2.0, 1.0]))  # the P of the previous exercise
+    return P @ input_vector(2)                     # b0 = [0, 1]' picks P's last column: (1/4, 3/16)
+
+
 register(Exercise(
     name="sigma_e_coefficients", notebook=NOTEBOOK, level="apply",
     prompt=("With the P of Q = diag(2, 1) from the previous exercise, sigma_e = e'P b0 = c1 e1 + c2 e2. "
@@ -232,11 +513,12 @@ register(Exercise(
     checker=_check_sigma_e,
     wrong_answers=([1.75, 0.25], [0.125, 0.15625], [-1.0, 1.125]),
     hint="two numbers, e.g. [0.5, 0.25]",
+    solution=sigma_e_coefficients_solution,
 ))
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# 5. analyse: a further tenfold Gamma
+# 6. analyse: a further tenfold Gamma
 
 GAMMA_BASE = np.array([8.0, 8.0, 5.0])
 GAMMA_SCALES = (10.0, 100.0)
@@ -291,13 +573,23 @@ def _check_gamma_hundredfold(answer):
             raise ValueError(f"{key} must be '{low}', 'same' or '{high}', got {answer[key]!r}")
         if said != truth[key]:
             wrong.append(key)
-    facts = (f"time to ||e|| < {SETTLE_THRESHOLD}: {t10:.3f} s at 10x, {t100:.3f} s at 100x; peak |u|: "
+    facts = (f"time to ||e|| < {SETTLE_THRESHOLD}: {t10:.2f} s at 10x, {t100:.2f} s at 100x; peak |u|: "
              f"{u10:.2f} at 10x, {u100:.2f} at 100x")
     if not wrong:
-        return True, f"{facts}. Beyond tenfold the gain buys control effort, not speed"
-    hints = {"settling": "past a point a faster theta_hat no longer makes e settle sooner",
-             "peak_u": "a faster theta_hat makes u = theta_hat' omega swing harder early on"}
-    return False, "; ".join(f"{key}: {hints[key]}" for key in wrong) + f" (run it: {facts})"
+        return True, f"{facts}. Here the tenfold larger gain buys control effort, not speed"
+    hints = {"settling": ("the settling time does not fall steadily as Gamma grows (3x settled sooner than 10x): "
+                          "compare 10x with 100x"),
+             "peak_u": "the peak |u| grows: a faster theta_hat makes u = theta_hat' omega swing harder early on"}
+    return False, "; ".join(hints[key] for key in wrong) + f" (run it: {facts})"
+
+
+def gamma_hundredfold_solution():
+    runs = {scale: simulate(Gamma=[8.0 * scale, 8.0 * scale, 5.0 * scale]) for scale in (10, 100)}
+    settle = {scale: settling_time(run) for scale, run in runs.items()}       # ||e|| stays below 0.01 after
+    peak_u = {scale: np.abs(run.u).max() for scale, run in runs.items()}
+    return {"settling": "same" if abs(settle[100] - settle[10]) <= 0.05 * settle[10] else
+            ("shorter" if settle[100] < settle[10] else "longer"),
+            "peak_u": "larger" if peak_u[100] > peak_u[10] else "smaller"}
 
 
 register(Exercise(
@@ -310,18 +602,20 @@ register(Exercise(
     wrong_answers=({"settling": "shorter", "peak_u": "larger"}, {"settling": "shorter", "peak_u": "smaller"},
                    {"settling": "longer", "peak_u": "same"}),
     hint="a dict such as {'settling': 'shorter', 'peak_u': 'same'}",
+    solution=gamma_hundredfold_solution,
 ))
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# 6. transfer: which hypothesis fails?
+# 7. transfer: which hypothesis fails?
 
+#: The theorem's hypotheses, numbered in the lesson's order.
 HYPOTHESES = {
-    1: "r is bounded and piecewise continuous",
-    2: "the full state x is measured",
+    1: "A_m is Hurwitz",
+    2: "constant matching parameters theta* exist",
     3: "b_p is constant and nonzero, with a known sign s_b = sgn(b_p)",
-    4: "A_m is Hurwitz",
-    5: "the matching equations have a solution theta*",
+    4: "r is bounded and piecewise continuous",
+    5: "the states the controller uses (x, and x_m) are available",
 }
 SCENARIOS = {
     "a": "the gain is only known to lie in [-0.5, 3] (a rewirable actuator)",
@@ -339,26 +633,26 @@ def failed_hypotheses() -> dict[str, int]:
     Hurwitz, :func:`matching_parameters` refuses the plant. (b) and (c) are facts about the signals
     (a ramp grows without bound; a missing sensor), stated.
     """
-    out = {"b": 1, "c": 2}
+    out = {"b": 4, "c": 5}
     try:
         SignDefiniteSet(-0.5, 3.0)
     except MRACInputError:
         out["a"] = 3
     if not is_hurwitz(companion_matrix((-3.0, 2.0))):
-        out["d"] = 4
+        out["d"] = 1
     try:
         matching_parameters([[-1.0, 1.0], [0.0, -2.0]], 2.0, companion_matrix(LESSON_EXAMPLE.a_m), LESSON_EXAMPLE.b_m)
     except MatchingError:
-        out["e"] = 5
+        out["e"] = 2
     return out
 
 
 _FAILED_WHY = {
     "a": "an interval that contains 0 holds gains of both signs: no single s_b is known (hypothesis 3)",
-    "b": "a ramp is not bounded, so x_m and the proof's bounds on omega and u are lost (hypothesis 1)",
-    "c": "the law needs omega = [x; r] and e = x - x_m, i.e. the whole state (hypothesis 2)",
-    "d": "a model pole at s = +1 means A_m is not Hurwitz: no P > 0 solves the Lyapunov equation (hypothesis 4)",
-    "e": "the first row of A_p differs from A_m's, which b_p b0 theta_x' cannot change: no theta* (hypothesis 5)",
+    "b": "a ramp is not bounded, so x_m and the proof's bounds on omega and u are lost (hypothesis 4)",
+    "c": "the law needs omega = [x; r] and e = x - x_m, i.e. the whole state (hypothesis 5)",
+    "d": "a model pole at s = +1 means A_m is not Hurwitz: no P > 0 solves the Lyapunov equation (hypothesis 1)",
+    "e": "the first row of A_p differs from A_m's, which b_p b0 theta_x' cannot change: no theta* (hypothesis 2)",
 }
 
 
@@ -382,13 +676,29 @@ def _check_failed_hypothesis(answer):
     return False, f"{len(right) - len(wrong)} of {len(right)} right. " + "; ".join(wrong)
 
 
+def failed_hypothesis_solution():
+    answer = {"b": 4, "c": 5}                  # (b) a ramp is unbounded; (c) the law needs the whole state
+    try:
+        SignDefiniteSet(-0.5, 3.0)             # an interval holding 0 has no single sign
+    except MRACInputError:
+        answer["a"] = 3
+    if not is_hurwitz(companion_matrix([-3.0, 2.0])):
+        answer["d"] = 1                        # a model pole at s = +1
+    try:
+        matching_parameters([[-1.0, 1.0], [0.0, -2.0]], 2.0, companion_matrix([4.0, 4.0]), 4.0)
+    except MatchingError:
+        answer["e"] = 2                        # no theta* exists
+    return answer
+
+
 register(Exercise(
     name="failed_hypothesis", notebook=NOTEBOOK, level="transfer",
     prompt=("The theorem's hypotheses: " + "; ".join(f"({k}) {v}" for k, v in HYPOTHESES.items())
             + ". For each scenario give the number of the hypothesis it breaks: "
             + "; ".join(f"({k}) {v}" for k, v in SCENARIOS.items()) + "."),
     checker=_check_failed_hypothesis,
-    wrong_answers=({"a": 3, "b": 2, "c": 1, "d": 4, "e": 5}, {"a": 5, "b": 1, "c": 2, "d": 4, "e": 3},
-                   {"a": 3, "b": 1, "c": 2, "d": 5, "e": 5}),
+    wrong_answers=({"a": 3, "b": 5, "c": 4, "d": 1, "e": 2}, {"a": 2, "b": 4, "c": 5, "d": 1, "e": 3},
+                   {"a": 3, "b": 4, "c": 5, "d": 2, "e": 2}),
     hint="a dict such as {'a': 1, 'b': 2, 'c': 3, 'd': 4, 'e': 5}",
+    solution=failed_hypothesis_solution,
 ))
