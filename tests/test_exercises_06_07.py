@@ -1,5 +1,11 @@
 """The exercises of 06_problems and 07_engineering_checks: right answers accepted, typical wrong ones rejected
-with a message a student can act on, unreadable answers answered in words (never a traceback)."""
+with a message a student can act on, unreadable answers answered in words (never a traceback), hostile answers
+answered within a second or two and quoted shortened; and the claims the worked solutions' explanations make."""
+
+import json
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -18,7 +24,7 @@ RIGHT = {
     "p5_pinned_sum": 0.25,
     "p1_first_order_symbolic": ((a - a_m) / b_p, b_m / b_p),
     "bench_reversed_sensor": -1,
-    "bench_leading_term": 2.5e-4,
+    "bench_leading_term": 2e-3,
     "trip_time_tight_monitor": 0.774,
     "weakest_actuator": 0.2,
     "frozen_loop_eigenvalues": [0.8 + 1.34907376j, 0.8 - 1.34907376j],
@@ -53,8 +59,9 @@ def test_the_sign_mistakes_are_named():
     assert "transposed" in check("p4_lyapunov_P", [[1.0, -0.5], [-0.5, 0.5]]).message
     assert "symmetric" in check("p4_lyapunov_P", [[1.25, 0.25], [0.0, 0.25]]).message
     assert "documented" in check("bench_reversed_sensor", 1).message
-    assert "t^1" in check("bench_leading_term", 0.01).message
-    assert "2!" in check("bench_leading_term", 5e-4).message
+    assert "t^1" in check("bench_leading_term", 0.04).message
+    assert "2!" in check("bench_leading_term", 4e-3).message
+    assert "milliseconds" in check("bench_leading_term", 2000.0).message
     assert "simulation itself stops" in check("trip_time_tight_monitor", 1.436).message
     assert "before the rewiring" in check("frozen_loop_eigenvalues", [-4.11187121, 0.11187121]).message
 
@@ -91,3 +98,139 @@ def test_checkers_use_the_package_values():
     assert ml.monitoring.Monitor(e_max=1.5).check(run).t_trip == pytest.approx(RIGHT["trip_time_tight_monitor"])
     loop = ml.ClosedLoop.from_spec(b_p=4.0)
     assert loop.theta_star[0] + loop.theta_star[2] == pytest.approx(RIGHT["p5_pinned_sum"])
+
+
+def test_a_pair_given_swapped_or_as_a_set_is_named():
+    swapped = check("p1_first_order_symbolic", (b_m / b_p, (a - a_m) / b_p))
+    assert not swapped.correct and "swapped" in swapped.message
+    for unordered in ({(a - a_m) / b_p, b_m / b_p}, {(a - a_m) / b_p: 1, b_m / b_p: 2}, "{(a - a_m)/b_p, b_m/b_p}",
+                      sp.FiniteSet((a - a_m) / b_p, b_m / b_p)):
+        verdict = check("p1_first_order_symbolic", unordered)
+        assert verdict.correct is False and "order" in verdict.message, (unordered, verdict.message)
+    verdict = check("p1_theta_star_numbers", {4.0, 7.0, -8.0})
+    assert verdict.correct is False and "order" in verdict.message
+    # eigenvalues have no order: a set of them is the same answer
+    assert check("frozen_loop_eigenvalues", {0.80 + 1.35j, 0.80 - 1.35j}).correct
+
+
+def test_text_and_bytes_are_not_a_sign_or_a_number():
+    for text in (b"-1", np.bytes_(b"-1"), np.array(b"-1"), np.array("-1"), "-1", bytearray(b"\xff"), True, np.True_):
+        verdict = check("bench_reversed_sensor", text)
+        assert verdict.correct is False, f"{text!r} was accepted as a sign"
+    assert check("bench_reversed_sensor", -1 + 0j).correct and check("bench_reversed_sensor", np.int8(-1)).correct
+    assert check("p3_mixed_coefficient", np.array("-6")).correct is False
+    assert check("p1_theta_star_numbers", ["4", "7", "-8"]).correct is False
+    assert check("frozen_loop_eigenvalues", ["0.8+1.35j", "0.8-1.35j"]).correct is False
+
+
+def test_a_time_in_milliseconds_is_named():
+    for ms, said in ((774, "0.774 s"), (760, "0.76 s"), (1436, "1.436 s"), (1026, "1.026 s")):
+        verdict = check("trip_time_tight_monitor", ms)
+        assert verdict.correct is False and "milliseconds" in verdict.message and said in verdict.message, verdict
+    assert "1000 times" in check("trip_time_tight_monitor", 77400).message
+
+
+def test_huge_answers_are_quoted_shortened():
+    for name, huge in (("p3_mixed_coefficient", 10 ** 5000), ("p3_mixed_coefficient", 10 ** 400),
+                       ("p1_theta_star_numbers", list(range(100000))), ("p1_theta_star_numbers", [10 ** 400, 1, 2]),
+                       ("p1_first_order_symbolic", "9" * 5000), ("p1_first_order_symbolic", ("a" * 5000, "b_m")),
+                       ("trip_time_tight_monitor", "1" * 5000), ("frozen_loop_eigenvalues", [1j] * 5000),
+                       ("p4_lyapunov_P", np.ones((300, 300)))):
+        verdict = check(name, huge)
+        assert verdict.correct is False and len(verdict.message) < 400, (name, verdict.message[:500])
+
+
+#: Answers meant to make a checker work without end (towers of powers, huge exponents, long or deep text).
+HOSTILE = [
+    ("p1_first_order_symbolic", "9**9**9**9"), ("p1_first_order_symbolic", "(9**9**9**9, b_m/b_p)"),
+    ("p1_first_order_symbolic", "((a - a_m)/b_p**(10**10), b_m/b_p)"), ("p1_first_order_symbolic", "(a^a^a^a, 1)"),
+    ("p1_first_order_symbolic", "(" * 90 + "a" + ")" * 90), ("p1_first_order_symbolic", "+".join(["a"] * 140)),
+    ("p1_first_order_symbolic", "(999999999999**64**64, 1)"),
+    ("p1_first_order_symbolic", "__import__('os').system('echo hi')"),
+    ("p1_first_order_symbolic", "((a - a_m)/b_p, b_m/b_p" + ")" * 200),
+    ("p3_mixed_coefficient", "9**9**9**9"), ("trip_time_tight_monitor", "9**9**9**9"),
+]
+
+
+def test_hostile_answers_get_a_verdict_within_seconds():
+    """Run in a child process with a timeout, so that a regression fails instead of hanging the suite."""
+    code = (
+        "import json, sys, time\n"
+        "import sympy as sp\n"
+        "from mrac_lesson.exercises import check\n"
+        "check('p1_first_order_symbolic', '(a, b_m)')\n"  # imports and first use outside the timings
+        "out = []\n"
+        f"for name, answer in {HOSTILE!r}:\n"
+        "    start = time.perf_counter(); verdict = check(name, answer)\n"
+        "    out.append([name, time.perf_counter() - start, verdict.correct, verdict.message])\n"
+        "sym = sp.Pow(9, sp.Pow(9, 9, evaluate=False), evaluate=False)\n"
+        "for answer in [(sym, 1), (sp.Integer(10) ** 5000, 1), (sp.Add(*sp.symbols('x0:2000')), 1)]:\n"
+        "    start = time.perf_counter(); verdict = check('p1_first_order_symbolic', answer)\n"
+        "    out.append(['sympy object', time.perf_counter() - start, verdict.correct, verdict.message])\n"
+        "print(json.dumps(out))\n")
+    reply = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert reply.returncode == 0, reply.stderr[-2000:]
+    results = json.loads(reply.stdout.strip().splitlines()[-1])
+    assert len(results) == len(HOSTILE) + 3
+    for name, seconds, correct, message in results:
+        assert seconds < 2.0, f"{name}: {seconds:.2f} s for a verdict ({message})"
+        assert correct is False and 10 < len(message) < 400, (name, message)
+    assert "hi" not in reply.stdout.splitlines(), "a text answer is parsed, never executed"
+
+
+def test_messages_start_with_a_word_not_a_capitalised_symbol():
+    """The verdict capitalises the message's first letter: a message must not begin with theta_x or b_p."""
+    answers = [*RIGHT.items()] + [(e.name, w) for n in ("06", "07") for e in exercises(n) for w in e.wrong_answers]
+    for name, answer in answers:
+        message = check(name, answer).message
+        first = message.split()[0]
+        assert not first.startswith(("Theta", "B_p", "Sigma", "U_", "E_", "K_", "P ")), f"{name}: {message}"
+
+
+# -- the claims of the worked solutions' explanations ----------------------------------------------------------
+
+def test_claims_of_the_06_solutions():
+    from mrac_lesson.exercises import ex06_problems as ex06
+    # p1_theta_star_numbers: the hand formula is the package's; |b_p| in its place makes a loop that runs away
+    hand = ex06.solve_p1_theta_star_numbers()
+    assert np.allclose(hand, ml.matching_parameters(ml.companion_matrix((2, 0.5)), -0.5,
+                                                    ml.companion_matrix((4, 4)), 4))
+    assert ml.monitoring.fixed_gain_eigenvalues((2, 0.5), -0.5, [-4.0, -7.0]).real.max() > 0
+    # p4_lyapunov_P: P symmetric positive definite (determinant 5/16 - 1/16 > 0)
+    P = np.array(ex06.solve_p4_lyapunov_P(), dtype=float)
+    assert np.allclose(P, P.T) and np.all(np.linalg.eigvalsh(P) > 0) and np.isclose(np.linalg.det(P), 0.25)
+    # p5_pinned_sum: the run confirms 1 / b_p; theta* = (-0.75, -0.7, 1) is on the same plane; the estimates end
+    # elsewhere
+    run = ml.simulate(b_p=4.0)
+    assert abs(run.final_theta[0] + run.final_theta[2] - 0.25) < 1e-5
+    assert np.allclose(run.theta_star, [-0.75, -0.7, 1.0]) and run.theta_star[0] + run.theta_star[2] == 0.25
+    assert np.linalg.norm(run.final_theta - run.theta_star) > 0.3
+    # p3_mixed_coefficient: -6 = 2 b_p
+    assert ex06.solve_p3_mixed_coefficient() == 2 * -3.0
+
+
+def test_claims_of_the_07_solutions():
+    from mrac_lesson.topics.monitoring import Monitor, bench_polarity_test, simulate_supervised, wired_spec
+    # bench_reversed_sensor: the bench measures the sign of the wired loop's gain
+    assert bench_polarity_test(sensor_sign=-1).measured_sign == np.sign(wired_spec(sensor_sign=-1).b_p) == -1
+    # bench_leading_term: the exact response is about 4 % below the leading term
+    bench = bench_polarity_test(u_test=0.2, duration=0.1)
+    assert 0.955 < bench.y[-1] / RIGHT["bench_leading_term"] < 0.965
+    # trip_time_tight_monitor: 0.774 s, a quarter of a second before e_max = 2's 1.026 s and 0.66 s before the
+    # bound at 1.436 s; the nominal loop peaks at ||e|| = 1.17, so e_max = 1.5 does not trip it
+    wrong, nominal = ml.simulate(sign_b=-1), ml.simulate()
+    assert f"{Monitor().check(wrong).t_trip:.3f}" == "1.026" and f"{wrong.t_stop:.3f}" == "1.436"
+    assert f"{wrong.t_stop - RIGHT['trip_time_tight_monitor']:.2f}" == "0.66"
+    assert f"{np.linalg.norm(nominal.e, axis=1).max():.2f}" == "1.17" and not Monitor(e_max=1.5).check(nominal).tripped
+    # weakest_actuator: b_p = 0.2 just stays inside (|u| peaks near 4.997), at the end of the run
+    edge = simulate_supervised(monitor=Monitor(u_max=5.0, e_max=2.0), b_p=0.2)
+    assert edge.status == "completed" and 4.99 < np.abs(edge.u).max() < 5.0
+    assert np.argmax(np.abs(edge.u)) > 0.9 * edge.u.size
+    # frozen_loop_eigenvalues: characteristic polynomial s^2 - 1.6 s + 2.46; before the flip 0.112 and -4.112
+    assert np.allclose(np.poly(RIGHT["frozen_loop_eigenvalues"]).real, [1, -1.6, 2.46], atol=1e-6)
+    before = ml.monitoring.fixed_gain_eigenvalues((1.0, 1.2), 2.0, [0.73, -1.40])
+    assert np.allclose(before, [-4.112, 0.112], atol=1e-3)
+    # bench_third_order: negative, about -1.67e-5, and the bench measures -1 and passes with s_b = -1
+    third = bench_polarity_test(a_p=(1.0, 2.0, 2.0), a_m=(1.0, 3.0, 3.0), b_p=-0.5, sign_b=-1, u_test=0.2,
+                                duration=0.1)
+    assert third.passed and third.measured_sign == -1.0 and f"{RIGHT['bench_third_order']:.3g}" == "-1.67e-05"

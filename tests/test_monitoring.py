@@ -94,6 +94,65 @@ def test_flip_after_a_failed_first_segment_says_so():
     assert "was not reached" in flip.message and flip.report.t_trip < flip.t_stop
 
 
+@pytest.mark.parametrize("t_flip, segment", [(19.999, "after the flip"), (19.9999, "after the flip"),
+                                             (0.0005, "before the flip")])
+def test_a_flip_that_leaves_a_segment_shorter_than_a_step_names_t_flip(t_flip, segment):
+    """Not "parameter 'dt': must not exceed t_final = 0.001": the caller passed t_flip, and that is what is wrong."""
+    for run in (simulate_polarity_flip, simulate_supervised):
+        with pytest.raises(mrac_lesson.MRACInputError) as err:
+            run(t_flip=t_flip)
+        assert err.value.parameter == "t_flip" and segment in str(err.value) and "shorter than one step" in str(err.value)
+        assert "t_final = 0.00" not in str(err.value), str(err.value)
+
+
+def test_a_flip_one_step_from_either_end_runs():
+    early = simulate_polarity_flip(t_flip=0.002)
+    assert early.before.t.size == 2 and early.after is not None and early.after.diverged
+    late = simulate_polarity_flip(t_flip=19.998)         # 20 - 19.998 is a step up to rounding
+    assert late.success and late.t[-1] == pytest.approx(20.0) and late.after.t.size == 2
+    with pytest.raises(mrac_lesson.MRACInputError, match="'t_flip'.*after the flip"):
+        simulate_polarity_flip(t_flip=9.9995, t_final=10.0, dt=0.001)
+
+
+def test_a_segment_that_cannot_run_is_said_of_the_caller_s_parameter():
+    """Any refusal of a segment's own settings (its t_final, its dt) is reported as a refusal of t_flip."""
+    from mrac_lesson.topics.monitoring import _segment
+    with pytest.raises(mrac_lesson.MRACInputError, match="'t_flip'") as err:
+        _segment(mrac_lesson.LESSON_EXAMPLE.replace, 3.0, dt=50.0)
+    assert "cannot be run" in str(err.value)
+    with pytest.raises(mrac_lesson.MRACInputError, match="'sign_b'"):       # the caller's own setting stays named
+        _segment(mrac_lesson.LESSON_EXAMPLE.replace, 3.0, sign_b=0.5)
+
+
+def test_bench_refusal_is_what_require_raises():
+    assert bench_polarity_test().refusal is None
+    for kwargs, name in [(dict(sign_b=-1), "sign_b"), (dict(actuator_sign=-1, sensor_sign=-1), "sensor_sign")]:
+        bench = bench_polarity_test(**kwargs)
+        assert bench.refusal.parameter == name
+        with pytest.raises(mrac_lesson.MRACInputError, match=f"'{name}'"):
+            bench.require()
+
+
+def test_the_figures_draw_on_the_callers_axes():
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    from mrac_lesson.topics.monitoring import plot_bench, plot_supervised
+    fig = Figure()
+    ax = fig.subplots()
+    lines = plot_bench(ax, {"documented": bench_polarity_test(), "reversed": bench_polarity_test(sensor_sign=-1)})
+    assert len(lines) == 3 and "ms" in ax.get_xlabel() and ax.get_legend() is not None
+    run = simulate_supervised(t_flip=5.0)
+    axes = Figure().subplots(2, 1)
+    plot_supervised(axes, run)
+    assert axes[0].get_yscale() == "log" and axes[1].get_xlabel() == "time t (s)"
+    assert axes[0].get_xlim()[1] == pytest.approx(run.t_unsupervised_stop + 0.5)
+    with pytest.raises(mrac_lesson.MRACInputError, match="'run'"):
+        plot_supervised(axes, run.watched)
+    with pytest.raises(mrac_lesson.MRACInputError, match="'tests'"):
+        plot_bench(ax, {})
+
+
 def test_bad_flip_arguments_are_named():
     with pytest.raises(mrac_lesson.MRACInputError, match="'t_flip'"):
         simulate_polarity_flip(t_flip=25.0, t_final=20.0)

@@ -4,7 +4,8 @@ Each checker computes its reference with :mod:`mrac_lesson.monitoring` (the benc
 monitor on a simulated run, the eigenvalues of a fixed-gain loop) and recognises the typical
 mistakes: the documented sign where the measured one belongs, the wrong power of t in the
 initial-direction term, the run's own stop taken for the monitor's trip, the plant before the
-rewiring.
+rewiring, a time in milliseconds where seconds are asked. Each exercise's worked solution is a
+``solve_*`` function of this module, shown only on request (``ml.exercises.solution(name)``).
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ import numpy as np
 
 from ..core.simulation import simulate
 from ..core.systems import companion_matrix
-from . import Exercise, read_number as _number, register
+from . import Exercise, register
+from .ex06_problems import numbers, one_number
 
 NOTEBOOK = "07_engineering_checks"
 
@@ -31,23 +33,43 @@ def _monitoring():
     return monitoring
 
 
+def _unit_slip(value: float, times: dict, tolerance: float = 0.05) -> str | None:
+    """A message when ``value`` is about 1000 times one of ``times`` (name -> seconds): milliseconds for seconds."""
+    for name, seconds in times.items():
+        if seconds and abs(value / 1000.0 - seconds) <= tolerance * abs(seconds):
+            return (f"that looks like milliseconds: the time is asked in seconds, and {value:g} ms = "
+                    f"{value / 1000.0:g} s (near {name}).")
+    if times and value > 100 * max(abs(t) for t in times.values() if t):
+        return (f"{value:g} s is far beyond the run: the time is asked in seconds (milliseconds would be about "
+                "1000 times too large).")
+    return None
+
+
 # -- recall: what a reversed sensor does to the measured direction ------------------------------------------
 
 def _check_reversed_sensor_sign(answer):
-    value = _number(answer)
-    if value is None:
-        return False, f"give the measured direction as +1 or -1, got {answer!r}"
+    value, problem = one_number(answer, "the measured direction (+1 or -1)")
+    if problem:
+        return False, problem
     bench = _monitoring().bench_polarity_test(sensor_sign=-1.0)
     right = bench.measured_sign
     if value == right:
-        return True, (f"{right:+.0f}: the sensor reads -x1, so the response the controller sees starts downwards; "
-                      "the loop as wired has the apparent gain -b_p.")
+        return True, (f"the bench measures {right:+.0f}: the sensor reads -x1, so the response the controller sees "
+                      "starts downwards; the loop as wired has the apparent gain -b_p.")
     if value == -right:
-        return False, ("+1 is the documented sgn b_p of the plant; the bench measures the whole chain "
+        return False, ("that is the documented sgn b_p = +1 of the plant; the bench measures the whole chain "
                        "actuator -> plant -> sensor, and the reversed sensor flips what it reads.")
     if abs(value) != 1.0:
         return False, "a direction is +1 or -1, not the size of a gain."
     return False, "give +1 or -1."
+
+
+def solve_bench_reversed_sensor():
+    import mrac_lesson as ml
+
+    # the bench sees the whole chain actuator -> plant -> sensor; here the x1 sensor is mounted reversed
+    bench = ml.monitoring.bench_polarity_test(sensor_sign=-1)
+    return bench.measured_sign
 
 
 register(Exercise(
@@ -55,24 +77,27 @@ register(Exercise(
     prompt=("The lesson's plant (b_p = +2) is on the bench with its x1 sensor mounted reversed (actuator correct). "
             "Which direction, +1 or -1, does the bench polarity test measure?"),
     checker=_check_reversed_sensor_sign, wrong_answers=(1.0, 2.0),
-    hint="answer = +1 or answer = -1"))
+    hint="answer = +1 or answer = -1", solution=solve_bench_reversed_sensor))
 
 
 # -- apply: the size of the first response (initial-direction term) -----------------------------------------
 
-BENCH_U, BENCH_T = 0.1, 0.05
+BENCH_U, BENCH_T = 0.2, 0.1          # not the notebook's own 0.1 for 50 ms, whose result it prints
 
 
 def _check_leading_term(answer, *, bench=None, u=BENCH_U, T=BENCH_T, k=2.0, rho=2):
-    value = _number(answer)
-    if value is None:
-        return False, f"give one number (the measured x1 at the end of the test), got {answer!r}"
+    value, problem = one_number(answer, "the measured x1 at the end of the test")
+    if problem:
+        return False, problem
     if bench is None:
         bench = _monitoring().bench_polarity_test(u_test=u, duration=T)
     leading, exact = bench.expected[-1], bench.y[-1]
     if _close(value, leading, rtol=0.02) or _close(value, exact, rtol=0.02):
-        return True, (f"k u T^{rho}/{rho}! = {leading:.4g}; the exact response is {exact:.4g}: "
-                      f"{abs(exact / leading - 1) * 100:.1f} % below, the next term of the series.")
+        return True, (f"the initial-direction term k u T^{rho}/{rho}! is {leading:.4g}; the exact response is "
+                      f"{exact:.4g}, {abs(exact / leading - 1) * 100:.1f} % below: the next term of the series.")
+    if _close(abs(value), abs(leading) * 1000.0 ** rho, rtol=0.02):
+        return False, (f"that is {1000 ** rho:g} times too large: T went in as milliseconds; the initial-direction "
+                       f"term takes T in seconds (T = {T:g} s).")
     if _close(value, -leading, rtol=0.02):
         return False, f"the size is right, the sign is not: the response starts in the direction sgn(k) = {np.sign(k):+.0f}."
     for power in range(0, rho + 2):
@@ -88,12 +113,20 @@ def _check_leading_term(answer, *, bench=None, u=BENCH_U, T=BENCH_T, k=2.0, rho=
     return False, f"evaluate k u T^rho / rho! with k = {k:g}, u = {u:g}, T = {T:g} s and rho = {rho}."
 
 
+def solve_bench_leading_term():
+    import math
+
+    k_p, u_test, T, rho = 2.0, 0.2, 0.1, 2      # the lesson's plant: relative degree 2
+    # right after the input starts, x1 follows its initial-direction term k_p u t^rho / rho!
+    return k_p * u_test * T ** rho / math.factorial(rho)
+
+
 register(Exercise(
     name="bench_leading_term", notebook=NOTEBOOK, level="apply",
-    prompt=("Bench test of the lesson's plant (k_p = b_p = 2, relative degree 2): u_test = 0.1 for T = 0.05 s from "
+    prompt=("Bench test of the lesson's plant (k_p = b_p = 2, relative degree 2): u_test = 0.2 for T = 0.1 s from "
             "rest. Estimate the measured x1 at T from the initial-direction term."),
-    checker=_check_leading_term, wrong_answers=(0.01, 5e-4, -2.5e-4),
-    hint="a single number, e.g. answer = 1e-3"))
+    checker=_check_leading_term, wrong_answers=(0.04, 4e-3, -2e-3, 2000.0),
+    hint="a single number, e.g. answer = 1e-3", solution=solve_bench_leading_term))
 
 
 # -- apply: when does a tighter monitor trip? ---------------------------------------------------------------
@@ -107,12 +140,16 @@ def _wrong_sign_run():
 
 
 def _check_trip_time(answer):
-    value = _number(answer)
-    if value is None:
-        return False, f"give one time in seconds, got {answer!r}"
+    value, problem = one_number(answer, "the trip time in seconds")
+    if problem:
+        return False, problem
     m = _monitoring()
     run = _wrong_sign_run()
     right = m.Monitor(u_max=5.0, e_max=TRIP_E_MAX).check(run).t_trip
+    slip = _unit_slip(value, {"the trip time": right, "the simulation's own stop": run.t_stop,
+                              "the trip of the default e_max = 2": m.Monitor().check(run).t_trip})
+    if slip:
+        return False, slip
     if abs(value - right) <= 1.5 * run.dt:
         return True, (f"the monitor trips at t = {right:.3f} s, {run.t_stop - right:.2f} s before a state leaves the "
                       "bound |z| <= 1e10.")
@@ -129,12 +166,20 @@ def _check_trip_time(answer):
                    "(or find the first sample with ||e|| above the limit).")
 
 
+def solve_trip_time_tight_monitor():
+    import mrac_lesson as ml
+
+    wrong_sign = ml.simulate(sign_b=-1)                       # s_b = -1 on b_p = +2
+    monitor = ml.monitoring.Monitor(u_max=5.0, e_max=1.5)
+    return monitor.check(wrong_sign).t_trip                  # in seconds, from the start of the run
+
+
 register(Exercise(
     name="trip_time_tight_monitor", notebook=NOTEBOOK, level="apply",
     prompt=("A monitor with u_max = 5 and e_max = 1.5 watches the wrong-sign run (s_b = -1 on b_p = +2). At what time "
             "does it trip? Give the time to the millisecond (3 decimals)."),
     checker=_check_trip_time, wrong_answers=(1.436, 1.026, 0.0, 0.77),
-    hint="a time in seconds to the millisecond, e.g. answer = 0.512"))
+    hint="a time in seconds to the millisecond, e.g. answer = 0.512", solution=solve_trip_time_tight_monitor))
 
 
 # -- analyse: the weakest actuator a control limit admits ---------------------------------------------------
@@ -151,20 +196,26 @@ def _weakest_gain():
 
 
 def _check_weakest_gain(answer):
-    value = _number(answer)
-    if value is None:
-        return False, f"give one gain b_p, got {answer!r}"
+    value, problem = one_number(answer, "the smallest gain b_p")
+    if problem:
+        return False, problem
     right = _weakest_gain()
     if _close(value, right, rtol=1e-3):
-        return True, (f"b_p >= {right:g}: once settled, u = a_1 x1 / b_p = 1 / b_p, which reaches u_max = 5 at "
-                      f"b_p = {right:g}; below it the monitor must trip however well the loop tracks.")
+        return True, (f"the gain must be at least {right:g}: once settled, u = a_1 x1 / b_p = 1 / b_p, which reaches "
+                      f"u_max = 5 at b_p = {right:g}; below it the monitor must trip however well the loop tracks.")
     if _close(value, 1.0 / right, rtol=1e-3):
         return False, "inverted: u = a_1 x1 / b_p grows as b_p shrinks, so the limit is a smallest b_p, u_max gives 1/u_max."
     if value < 0:
         return False, "the plant is in B+ (b_p > 0): give the smallest positive gain."
     if _close(value, 0.1, rtol=1e-3):
-        return False, "b_p = 0.1 is the run that trips (it needs u near 10); the limit lies above it."
+        return False, "the gain 0.1 is the run that trips (it needs u near 10); the limit lies above it."
     return False, "at steady state x = (1, 0): the plant's last row gives 0 = -a_1 x1 + b_p u; require |u| <= u_max."
+
+
+def solve_weakest_actuator():
+    a_1, x1, u_max = 1.0, 1.0, 5.0         # the lesson's plant, settled at x = (1, 0) under the unit step
+    # settled, the plant's last row reads 0 = -a_1 x1 + b_p u, so u = a_1 x1 / b_p; |u| <= u_max asks for
+    return a_1 * x1 / u_max                # the smallest b_p
 
 
 register(Exercise(
@@ -172,7 +223,7 @@ register(Exercise(
     prompt=("The lesson's loop tracks a unit step with u_max = 5. What is the smallest b_p > 0 whose settled control "
             "u stays within u_max?"),
     checker=_check_weakest_gain, wrong_answers=(5.0, 0.1, -0.2),
-    hint="a single number, e.g. answer = 1.0"))
+    hint="a single number, e.g. answer = 1.0", solution=solve_weakest_actuator))
 
 
 # -- analyse: is the frozen loop stable? ---------------------------------------------------------------------
@@ -190,19 +241,15 @@ def _run_gains():
 
 
 def _check_frozen_eigenvalues(answer):
-    if isinstance(answer, (str, bytes)) or answer is None:
-        return False, f"give the two eigenvalues (complex numbers) in a list, got {answer!r}"
-    try:
-        value = np.sort_complex(np.asarray(answer, dtype=complex).reshape(-1))
-    except (TypeError, ValueError):
-        return False, f"give the two eigenvalues as numbers, got {answer!r}"
-    if value.size != 2 or not np.all(np.isfinite(value)):
-        return False, "give exactly two finite eigenvalues (the plant has order 2)"
+    value, problem = numbers(answer, (2,), "the two eigenvalues (complex numbers, in a list)", complex_ok=True)
+    if problem:
+        return False, problem
+    value = np.sort_complex(value)
     m = _monitoring()
     right = m.fixed_gain_eigenvalues(FROZEN_AP, FROZEN_BP, FROZEN_THETA_X)
-    verdict_right = (True, (f"eigenvalues {np.round(right, 4).tolist()}: positive real part, so the frozen loop is "
-                            "unstable -- freezing stops the estimates drifting but cannot turn a wrong-sign loop into "
-                            "a stable one."))
+    verdict_right = (True, (f"the eigenvalues {np.round(right, 4).tolist()} have a positive real part, so the "
+                            "frozen loop is unstable: freezing stops the estimates drifting but cannot turn a "
+                            "wrong-sign loop into a stable one."))
     if _close(value, right, rtol=0, atol=1e-4):
         return verdict_right
     if _close(value, m.fixed_gain_eigenvalues(FROZEN_AP, FROZEN_BP, _run_gains()), rtol=0, atol=1e-4):
@@ -222,6 +269,16 @@ def _check_frozen_eigenvalues(answer):
     return False, "form A_p + b_p b0 theta_x^T (only the last row changes) and take its eigenvalues (to 2 decimals)."
 
 
+def solve_frozen_loop_eigenvalues():
+    import numpy as np
+    import mrac_lesson as ml
+
+    A_p, b_p = ml.companion_matrix((1.0, 1.2)), -2.0          # the plant after the rewiring
+    theta_x = np.array([0.73, -1.40])                          # the gains held at the trip
+    A_frozen = A_p + b_p * np.outer(ml.input_vector(2), theta_x)   # only the last row changes
+    return np.linalg.eigvals(A_frozen)
+
+
 register(Exercise(
     name="frozen_loop_eigenvalues", notebook=NOTEBOOK, level="analyse",
     prompt=("After the polarity flip the supervisor freezes theta_x = (0.73, -1.40) on the rewired plant b_p = -2 "
@@ -229,7 +286,7 @@ register(Exercise(
     checker=_check_frozen_eigenvalues,
     wrong_answers=([-4.11187121, 0.11187121], [0.8019344 + 1.34863111j, 0.8019344 - 1.34863111j],
                    [-0.6 + 0.8j, -0.6 - 0.8j], [-0.8 + 1.34907376j, -0.8 - 1.34907376j]),
-    hint="a list of two numbers, e.g. answer = [-1 + 2j, -1 - 2j]"))
+    hint="a list of two numbers, e.g. answer = [-1 + 2j, -1 - 2j]", solution=solve_frozen_loop_eigenvalues))
 
 
 # -- transfer: the bench test of a third-order plant --------------------------------------------------------
@@ -242,9 +299,16 @@ def _check_third_order(answer):
     return _check_leading_term(answer, bench=bench, u=THIRD["u_test"], T=THIRD["duration"], k=THIRD["b_p"], rho=3)
 
 
+def solve_bench_third_order():
+    import math
+
+    k_p, u_test, T, rho = -0.5, 0.2, 0.1, 3    # canonical form: k_p = b_p, relative degree = order = 3
+    return k_p * u_test * T ** rho / math.factorial(rho)
+
+
 register(Exercise(
     name="bench_third_order", notebook=NOTEBOOK, level="transfer",
     prompt=("A third-order plant in canonical form, a_p = (1, 2, 2), b_p = -0.5 (relative degree 3), is bench-tested "
             "with u_test = 0.2 for T = 0.1 s. Predict the measured x1 at T from the initial-direction term."),
     checker=_check_third_order, wrong_answers=(-5e-4, 1.6666667e-5, -1e-4),
-    hint="a single number, e.g. answer = 1e-3"))
+    hint="a single number, e.g. answer = 1e-3", solution=solve_bench_third_order))

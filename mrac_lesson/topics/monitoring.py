@@ -23,6 +23,8 @@ controller's software and the physical loop, and asks for three kinds of check
   the middle of a run while the controller keeps its ``s_b``: the rewiring the
   lesson says must never go unnoticed.
 
+:func:`plot_bench` and :func:`plot_supervised` draw the notebook's figures on axes the caller owns.
+
 Every time in this module (``t``, ``t_trip``, ``t_diverged``, messages) is
 measured from the start of the whole run.
 """
@@ -45,7 +47,7 @@ from ..core.values import ArrayValue
 
 __all__ = ["Monitor", "MonitorReport", "PolarityFlipResult", "simulate_polarity_flip", "SupervisedRun",
            "simulate_supervised", "ACTIONS", "FREEZE_GAIN", "BenchTest", "bench_polarity_test", "wired_spec",
-           "fixed_gain_eigenvalues"]
+           "fixed_gain_eigenvalues", "plot_bench", "plot_supervised"]
 
 #: What :func:`simulate_supervised` does when the monitor trips.
 ACTIONS = ("stop", "freeze")
@@ -276,8 +278,8 @@ def _continued(spec: LoopSpec, z0, t0: float, **changes) -> LoopSpec:
     """The settings of a segment that starts at time ``t0`` of ``spec``'s run from state ``z0``."""
     if spec.violations:  # their state and signals would have to be carried over the seam too
         raise MRACInputError(spec.violations[0], "a run in segments (polarity flip, supervised restart) is made of "
-                                                 "the theorem's loop only: leave disturbance, u_max and tau_a "
-                                                 "unset here")
+                                                 "the theorem's loop only: leave "
+                                                 f"{' and '.join(spec.violations)} unset here")
     n = spec.order
     command = spec.command()
     return spec.replace(x0=z0[:n], xm0=z0[n:2 * n], theta0=z0[2 * n:3 * n + 1], t_final=spec.t_final - t0,
@@ -293,7 +295,8 @@ def simulate_polarity_flip(spec: LoopSpec | None = None, *, t_flip: float = 5.0,
     spec : LoopSpec, optional
         The loop before the rewiring (default the lesson's example); ``changes`` are applied to it.
     t_flip : float
-        Time of the rewiring, s; it must lie before ``t_final``.
+        Time of the rewiring, s: at least one step ``dt`` after the start and one before ``t_final``, so that
+        each segment holds a step. A refusal names ``t_flip`` and the segment that would be too short.
     monitor : Monitor, optional
         The limits to check (default ``Monitor()``); its report counts time from the start.
     **changes
@@ -313,16 +316,48 @@ def simulate_polarity_flip(spec: LoopSpec | None = None, *, t_flip: float = 5.0,
     'Simulation diverged at t = 6.030 s: a state left the bound |z| <= 1e+10; implemented sign opposite to sgn b_p (the polarity was reversed at t = 5 s).'
     """
     spec = spec_from(spec, changes)
-    t_flip = as_positive_scalar(t_flip, "t_flip")
-    if t_flip >= spec.t_final:
-        raise MRACInputError("t_flip", f"must be before t_final = {spec.t_final:g}, got {t_flip:g}")
+    t_flip = _as_flip_time(t_flip, spec)
     monitor = _as_monitor(monitor)
-    before = simulate(spec.replace(t_final=t_flip))
+    before = simulate(_segment(spec.replace, t_flip, t_final=t_flip))
     after = None
     if before.success:
-        after = simulate(_continued(spec, before.z[-1], t_flip, b_p=-spec.b_p))
+        rest = spec.t_final - t_flip  # at least one step, up to rounding (19.998 s of a 20 s run at 2 ms)
+        after = simulate(_segment(_continued, t_flip, spec, before.z[-1], t_flip, b_p=-spec.b_p,
+                                  dt=min(spec.dt, rest)))
     flip = PolarityFlipResult(before, after, t_flip, MonitorReport(False), spec)
     return dataclasses.replace(flip, report=monitor.check(flip))
+
+
+def _as_flip_time(t_flip, spec: LoopSpec) -> float:
+    """``t_flip`` checked against the run it splits: each of the two segments must hold at least one step.
+
+    Every refusal names ``t_flip``, the parameter the caller gave, and says which segment is too short (the
+    segments' own settings, ``t_final`` and ``dt`` of a piece of the run, are not the caller's).
+    """
+    t_flip = as_positive_scalar(t_flip, "t_flip")
+    t_final, dt = spec.t_final, spec.dt
+    if t_flip >= t_final:
+        raise MRACInputError("t_flip", f"must be before t_final = {t_final:g} s, got {t_flip:g}")
+    if t_flip < dt * (1 - 1e-9):
+        raise MRACInputError("t_flip", f"{t_flip:g} s leaves the run before the flip (0 ... {t_flip:g} s) shorter "
+                                       f"than one step dt = {dt:g} s: flip at t_flip >= {dt:g} s")
+    rest = t_final - t_flip
+    if rest < dt * (1 - 1e-9):
+        raise MRACInputError("t_flip", f"{t_flip:g} s leaves the run after the flip ({t_flip:g} ... {t_final:g} s, "
+                                       f"{rest:.3g} s long) shorter than one step dt = {dt:g} s: flip at t_flip <= "
+                                       f"{t_final - dt:g} s, or lengthen t_final")
+    return t_flip
+
+
+def _segment(build, t_flip: float, *args, **kwargs) -> LoopSpec:
+    """The settings of one segment of a flipped run, a refusal of its length or step said of ``t_flip``."""
+    try:
+        return build(*args, **kwargs)
+    except MRACInputError as err:
+        if err.parameter not in ("t_final", "dt"):
+            raise
+        raise MRACInputError("t_flip", f"{t_flip:g} s splits the run into a segment that cannot be run: "
+                                       f"{err.problem}") from None
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -624,22 +659,33 @@ class BenchTest(ArrayValue):
         detail = "; ".join(faults) if faults else "the configured s_b is wrong: set s_b to the measured direction"
         return f"{verdict}: {measured}; {detail}."
 
+    @property
+    def refusal(self) -> MRACInputError | None:
+        """The refusal :meth:`require` raises, or ``None`` when the test passed (to show it without a try block).
+
+        It names ``'sign_b'`` when the configured sign contradicts the measured direction, else
+        ``'sensor_sign'`` or ``'actuator_sign'`` when a convention is reversed (the loop would run, but move
+        the plant the wrong way).
+        """
+        if not self.sign_ok:
+            return MRACInputError("sign_b", self.message)
+        if self.sensor_sign < 0:
+            return MRACInputError("sensor_sign", self.message)
+        if self.actuator_sign < 0:
+            return MRACInputError("actuator_sign", self.message)
+        return None
+
     def require(self) -> "BenchTest":
         """Refuse to start unless the bench test passed; return the test when it did.
 
         Raises
         ------
         MRACInputError
-            Naming ``'sign_b'`` when the configured sign contradicts the measured direction, else
-            ``'sensor_sign'`` or ``'actuator_sign'`` when a convention is reversed (the loop would run,
-            but move the plant the wrong way).
+            :attr:`refusal`, when there is one.
         """
-        if not self.sign_ok:
-            raise MRACInputError("sign_b", self.message)
-        if self.sensor_sign < 0:
-            raise MRACInputError("sensor_sign", self.message)
-        if self.actuator_sign < 0:
-            raise MRACInputError("actuator_sign", self.message)
+        refusal = self.refusal
+        if refusal is not None:
+            raise refusal
         return self
 
 
@@ -711,3 +757,64 @@ def bench_polarity_test(spec: LoopSpec | None = None, *, u_test: float = 0.1, du
                                          f"times its initial-direction term k u t^{n}/{n}!, so its sign may not show "
                                          "the control direction; use a shorter duration")
     return BenchTest(t, y, expected, u, spec.b_p, spec.sign_b, d, sensor * d)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Figures, drawn on axes the caller owns (``07_engineering_checks``)
+
+
+def plot_bench(ax, tests, *, expected: bool = True):
+    """Bench records against time in ms: ``tests`` maps a label to a :class:`BenchTest`.
+
+    With ``expected`` the documented plant's initial-direction term ``k_p u t^rho / rho!`` of the first test is
+    drawn dashed. Returns the lines drawn.
+    """
+    tests = dict(tests)
+    if not tests or not all(isinstance(test, BenchTest) for test in tests.values()):
+        raise MRACInputError("tests", "must map labels to BenchTest results (bench_polarity_test(...))")
+    lines = [ax.plot(test.t * 1e3, test.y, label=label)[0] for label, test in tests.items()]
+    if expected:
+        first = next(iter(tests.values()))
+        lines += ax.plot(first.t * 1e3, first.expected, "k--", lw=1.2, label=r"$k_p u\,t^\rho/\rho!$ (documented)")
+    ax.axhline(0.0, color="grey", lw=0.8)
+    ax.set_xlabel("time since the test input t (ms)")
+    ax.set_ylabel("measured $x_1$ (state units)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return lines
+
+
+def plot_supervised(axes, run: SupervisedRun, *, log_error: bool = True, t_end: float | None = None):
+    """A supervised run on two axes: ``||e||`` on ``axes[0]``, ``u`` on ``axes[1]``.
+
+    Solid: what the supervised loop did; faint: what the loop did left alone (``run.watched``); dotted: the
+    monitor's limits; vertical lines: the rewiring (a polarity-flip run) and the trip. The time axis ends
+    half a second after the unsupervised loop stopped (or at ``t_end``); the legend sits outside, on the
+    right of ``axes[0]``. Returns nothing.
+    """
+    if not isinstance(run, SupervisedRun):
+        raise MRACInputError("run", f"must be a SupervisedRun (simulate_supervised(...)), got {short_repr(run)}")
+    ax_e, ax_u = axes
+    monitor = run.monitor
+    for shown, alpha, label in ((run.watched, 0.3, "left alone"), (run, 1.0, "supervised")):
+        norm = np.maximum(np.linalg.norm(shown.e, axis=1), 1e-300)
+        (ax_e.semilogy if log_error else ax_e.plot)(shown.t, norm, color="C0", alpha=alpha, label=label)
+        ax_u.plot(shown.t, shown.u, color="C2", alpha=alpha)
+    if t_end is None:
+        stop = run.t_unsupervised_stop
+        t_end = stop + 0.5 if stop is not None else float(run.watched.t[-1])
+    t_flip = getattr(run.watched, "t_flip", None)
+    for ax, limits in ((ax_e, [monitor.e_max]), (ax_u, [-monitor.u_max, monitor.u_max])):
+        ax.hlines(limits, 0.0, t_end, color="k", ls=":", label="limit")
+        if t_flip is not None:
+            ax.axvline(t_flip, color="C1", lw=1.2, label="polarity reversed")
+        if run.tripped:
+            ax.axvline(run.t_trip, color="C3", lw=1.2, label="monitor trips")
+        ax.set_xlim(0.0, t_end)
+    ax_e.set_ylabel(r"$\|e\|$ (state units)")
+    ax_u.set_ylabel("$u$ (input units)")
+    ax_u.set_xlabel("time t (s)")
+    peak = float(np.max(np.abs(run.watched.u[np.isfinite(run.watched.u)]), initial=0.0))
+    if peak > 4 * monitor.u_max:
+        ax_u.set_ylim(-4 * monitor.u_max, 4 * monitor.u_max)
+    ax_e.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+
