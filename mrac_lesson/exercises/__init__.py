@@ -208,16 +208,29 @@ def solution(name: str) -> Solution:
     return Solution(name, code, answer, check(name, answer))
 
 
+def _floats(answer) -> np.ndarray:
+    """``answer`` as a float array; ValueError for text (also inside arrays or lists), bytes, or a number that
+    does not fit a float (``10**400``)."""
+    if isinstance(answer, (str, bytes, dict)) or answer is None:
+        raise ValueError("not numbers")
+    try:
+        raw = np.asarray(answer)
+        if raw.dtype.kind in "SUaVMm" or (raw.dtype.kind == "O" and any(
+                isinstance(item, (str, bytes, dict)) for item in raw.ravel().tolist())):
+            raise ValueError("text, not numbers")
+        return raw.astype(float)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError("not numbers") from None
+
+
 def read_numbers(answer, shape, what: str) -> np.ndarray:
     """A reader's ``answer`` as a finite float array of ``shape``; a ValueError saying what was expected otherwise.
 
     The checkers use it to read an answer; :func:`check` turns the ValueError into a verdict in words.
     """
-    if isinstance(answer, (str, bytes, dict)) or answer is None:
-        raise ValueError(f"expected {what}, got {short_repr(answer)}")
     try:
-        arr = np.asarray(answer, dtype=float)
-    except (TypeError, ValueError):
+        arr = _floats(answer)
+    except ValueError:
         raise ValueError(f"expected {what}, got {short_repr(answer)}") from None
     if len(shape) == 1 and arr.shape in ((shape[0], 1), (1, shape[0])):
         arr = arr.ravel()  # a column (or a one-row matrix) where a vector is meant is the same answer
@@ -230,11 +243,11 @@ def read_numbers(answer, shape, what: str) -> np.ndarray:
 
 def read_number(answer) -> float | None:
     """A reader's ``answer`` as one finite float, or ``None`` when it is not one (text, a list, nan, ...)."""
-    if isinstance(answer, (str, bytes, bool)) or answer is None:
+    if isinstance(answer, (bool, np.bool_)):
         return None
     try:
-        value = np.asarray(answer, dtype=float)
-    except (TypeError, ValueError):
+        value = _floats(answer)
+    except ValueError:
         return None
     if value.ndim != 0 or not np.isfinite(value):
         return None
@@ -258,8 +271,8 @@ def answer_number(answer, what: str, *, parse_text: bool = False):
         except ValueError:
             return None, f"give {what} as a number (e.g. 1.5), not the text {answer!r}"
     try:
-        value = np.asarray(answer, dtype=float)
-    except (TypeError, ValueError):
+        value = _floats(answer)
+    except ValueError:
         return None, f"give {what} as one number; could not read {short_repr(answer)}"
     if value.size != 1:
         return None, f"give {what} as ONE number; you gave {value.size} values"
@@ -276,8 +289,8 @@ def answer_vector(answer, n: int, what: str, names: str = "theta_x1, theta_x2, t
     if isinstance(answer, (str, bytes, dict)):
         return None, f"give {what} as {n} numbers, e.g. [0.1, -0.2, 0.3], not {type(answer).__name__}"
     try:
-        value = np.asarray(answer, dtype=float).ravel()
-    except (TypeError, ValueError):
+        value = _floats(answer).ravel()
+    except ValueError:
         return None, f"give {what} as {n} numbers; could not read {short_repr(answer)}"
     if value.size != n:
         return None, f"give {what} as {n} numbers ({names}); you gave {value.size}"
