@@ -75,9 +75,13 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.skip(reason=notes[path]))
 
 
+#: The package's own progress lines (a kernel compiled on first use), which may precede any cell's output.
+_NOTICE = re.compile(r"^mrac_lesson: .*$\n?", re.M)
+
+
 def _texts(output) -> list[str]:
     if output.get("output_type") == "stream":
-        return [output.get("text", "")]
+        return [_NOTICE.sub("", output.get("text", ""))]
     data = output.get("data", {})
     return [data[kind] for kind in ("text/plain", "text/html", "text/markdown") if kind in data]
 

@@ -144,3 +144,21 @@ def test_excitation_sliders_rerun_with_the_number_of_frequencies():
     first = float(sliders.status_line.rsplit("= ", 1)[1])
     sliders.controls["k"].value = 1
     assert float(sliders.status_line.rsplit("= ", 1)[1]) > 10 * first
+
+
+# -- bounded counts ----------------------------------------------------------------------------------------------
+def test_too_many_frequencies_are_refused_up_front_naming_the_parameter():
+    """A command of a million frequencies is refused before any regressor is computed."""
+    many = np.arange(1, excitation.MAX_FREQUENCIES + 2) * 0.1
+    with pytest.raises(ml.MRACInputError) as info:
+        excitation.excitation(None, many)
+    assert info.value.parameter == "frequencies" and "at most" in str(info.value)
+    with pytest.raises(ml.MRACInputError) as info:
+        excitation.excitation(None, np.linspace(0.1, 10.0, 10**6))
+    assert info.value.parameter == "frequencies"
+    assert excitation.excitation(None, many[:-1]).pins_all          # the largest count allowed still works
+    for k in (excitation.MAX_FREQUENCIES + 1, 10**9, np.int64(10**12)):
+        with pytest.raises(ml.MRACInputError) as info:
+            excitation.sum_of_sines(k)
+        assert info.value.parameter == "k" and "at most" in str(info.value)
+    assert len(excitation.sum_of_sines(excitation.MAX_FREQUENCIES).frequencies) == excitation.MAX_FREQUENCIES

@@ -81,3 +81,38 @@ def test_typical_mistakes_get_specific_messages(name, wrong, words):
     verdict = check(name, wrong)
     assert verdict.correct is False
     assert words in verdict.message, verdict.message
+
+
+# -- the worked solutions: what their explanations claim ------------------------------------------------------------
+@pytest.mark.parametrize("name", NAMES_10 + NAMES_11)
+def test_worked_solution_is_offered_and_right(name):
+    shown = ml.exercises.solution(name)
+    assert shown.verdict.correct is True, shown.verdict.message
+    assert shown.code.startswith(f"def solve_{name}("), "each solution is the function solve_<name> of its module"
+
+
+def test_solution_claims_of_notebook_10():
+    # exercise 2: the same e(t), but the weak plant's peak |u| is four times the strong one's
+    weak, strong = ml.simulate(b_p=0.5, Gamma=[32, 32, 20]), ml.simulate()
+    assert np.isclose(np.abs(weak.u).max(), 4 * np.abs(strong.u).max(), rtol=1e-6)
+    assert np.abs(weak.e - strong.e).max() < 1e-9
+    # exercise 3: V(0) = 0.2531 + 1.3263, lambda_min(P) = 0.1404, bound 4.74; the run's largest ||e|| is about 1.2
+    bound = ml.exercises.solution("error_bound_from_V0").answer
+    peak = np.linalg.norm(ml.simulate().e, axis=1).max()
+    assert bound == pytest.approx(4.74, abs=0.01) and 1.1 < peak < 1.3
+    loop = ml.ClosedLoop.from_spec()
+    assert np.linalg.eigvalsh(loop.P)[0] == pytest.approx(0.1404, abs=1e-4)
+
+
+def test_solution_claims_of_notebook_11():
+    from mrac_lesson import excitation
+
+    # exercise 3: the free direction, normalised, is about (-0.079, -0.705, 0.705) (up to sign)
+    d = ml.exercises.solution("unpinned_direction").answer
+    d = d / np.linalg.norm(d) * np.sign(d[2])
+    assert np.allclose(d, [-0.0788, -0.7049, 0.7049], atol=1e-3)
+    # exercise 4: r = 1 + 2 sin(2 pi 0.3 t) cuts the parameter error more than tenfold in 60 s, slower than two sines
+    mixed = excitation.parameter_error_norm(ml.simulate(reference=lambda t: 1 + 2 * np.sin(2 * np.pi * 0.3 * t),
+                                                        t_final=60))
+    two = excitation.parameter_error_norm(ml.simulate(reference=excitation.sum_of_sines(2), t_final=60))
+    assert mixed[-1] < mixed[0] / 10 and mixed[-1] > two[-1]

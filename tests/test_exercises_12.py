@@ -22,8 +22,8 @@ RIGHT = {
 
 #: The words each typical wrong answer's message must contain (the mistake named, not just "wrong").
 WRONG_MESSAGES = {
-    "disturbance_extra_term": ["wrong sign", "left out b_p", "2 b_p", "cancels only the mixed term"],
-    "windup_rate": ["wrong sign", "theta_x1", "e_1"],
+    "disturbance_extra_term": ["the sign is not", "left out b_p", "2 b_p", "cancels only the mixed term"],
+    "windup_rate": ["sign is off", "theta_x1", "e_1"],
     "slower_lag_boundary": ["DOWN", "tau_a = 0.2", "too small"],
     "leakage_term": ["sign is off", "sign is off", "theta_tilde", "function"],
 }
@@ -49,7 +49,7 @@ def test_each_wrong_answer_gets_its_own_message(name):
     for answer, words in zip(wrong, WRONG_MESSAGES[name]):
         verdict = check(name, answer)
         assert verdict.correct is False, f"{name} accepted {answer!r}"
-        assert words in verdict.message, f"{name}: {answer!r} -> {verdict.message!r}, expected {words!r}"
+        assert words.lower() in verdict.message.lower(), f"{name}: {answer!r} -> {verdict.message!r}, expected {words!r}"
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -83,3 +83,27 @@ def test_leakage_function_that_raises_or_returns_a_vector_gets_words():
     for answer in (broken, lambda tt, th, s, b: -s * abs(b) * tt * th, lambda tt, th, s, b: None):
         verdict = check("leakage_term", answer)
         assert verdict.correct is False and verdict.message
+
+
+# -- the worked solutions: what their explanations claim ------------------------------------------------------------
+@pytest.mark.parametrize("name", NAMES)
+def test_worked_solution_is_offered_and_right(name):
+    from mrac_lesson.exercises import solution
+
+    shown = solution(name)
+    assert shown.verdict.correct is True, shown.verdict.message
+    assert shown.code.startswith(f"def solve_{name}("), "each solution is the function solve_<name> of its module"
+
+
+def test_solution_claims_of_notebook_12():
+    # exercise 3: the rule of thumb gives 2, the bisection about 2.3 (within the exercise's 20 %)
+    assert ex12.lag_boundary(0.4) == pytest.approx(2.3, abs=0.1)
+    assert abs(ex12.solve_slower_lag_boundary() / ex12.lag_boundary(0.4) - 1) <= ex12.LAG_TOLERANCE
+    # exercise 2: theta_x1 winds up at 8 * 0.8 * 0.025 = 0.16 per second while theta_r climbs at 0.125
+    import numpy as np
+    import mrac_lesson as ml
+
+    res = ml.simulate(u_max=0.4, t_final=20.0)
+    window = (res.t >= 12.0) & (res.t <= 20.0)
+    slope_x1 = np.polyfit(res.t[window], res.theta[window, 0], 1)[0]
+    assert slope_x1 == pytest.approx(0.16, rel=0.05)

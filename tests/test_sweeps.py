@@ -1,4 +1,5 @@
-"""mrac_lesson.topics.sweeps: grids over (b_p, Gamma scale), the heat-map plot, the Monte Carlo, the slider widget.
+"""mrac_lesson.topics.sweeps (grids over (b_p, Gamma scale), the heat-map plot, the Monte Carlo) and the slider widget
+of mrac_lesson.widgets.sliders.
 
 Runs are kept short (a few seconds of simulated time, small grids); the claims of 10_admissible_set at full size
 are asserted in the notebook itself.
@@ -12,6 +13,7 @@ from matplotlib.figure import Figure
 
 import mrac_lesson as ml
 from mrac_lesson import sweeps
+from mrac_lesson.widgets.sliders import FigureSliders
 
 SHORT = ml.LESSON_EXAMPLE.replace(t_final=3.0)
 
@@ -47,6 +49,23 @@ def test_log_grid_rejects_bad_input_naming_it(kwargs, parameter):
     with pytest.raises(ml.MRACInputError) as info:
         sweeps.log_grid(**kwargs)
     assert info.value.parameter == parameter
+
+
+@pytest.mark.parametrize("kwargs, parameter, words", [
+    (dict(lo=0.1, hi=1.0, points=10**9), "points", "at most"),
+    (dict(lo=0.1, hi=1.0, points=np.int64(5000)), "points", "at most"),
+    (dict(lo=0.1, hi=1.0, ratio=1.0 + 1e-12), "ratio", "needs a ratio of at least"),
+    (dict(lo=1e-40, hi=1e40, ratio=1.01), "ratio", "at most"),
+])
+def test_log_grid_refuses_a_grid_too_fine_before_building_it(kwargs, parameter, words):
+    """A caller's typo (a ratio of 1.000000000001, a billion points) is refused up front, naming the parameter."""
+    with pytest.raises(ml.MRACInputError) as info:
+        sweeps.log_grid(**kwargs)
+    assert info.value.parameter == parameter and words in str(info.value)
+    assert sweeps.log_grid(0.1, 1.0, points=sweeps.MAX_AXIS_POINTS).size == sweeps.MAX_AXIS_POINTS
+    needed = float(str(info.value).rsplit(" ", 1)[1]) if "needs a ratio" in str(info.value) else None
+    if needed is not None:                                  # the ratio the message names is accepted
+        assert sweeps.log_grid(kwargs["lo"], kwargs["hi"], ratio=needed * (1 + 1e-6)).size <= sweeps.MAX_AXIS_POINTS
 
 
 def test_along_diagonals_pairs_cells_of_equal_index_sum():
@@ -139,6 +158,18 @@ def test_gain_grid_rejects_bad_input_naming_it(kwargs, parameter):
     assert info.value.parameter == parameter
 
 
+def test_gain_grid_refuses_a_grid_too_large_before_running_it(monkeypatch):
+    """A 1000 x 1000 grid (a million runs) is refused with the size it would need, and nothing is simulated."""
+    ran = []
+    monkeypatch.setattr(sweeps, "simulate_batch", lambda *a, **k: ran.append(1))
+    with pytest.raises(ml.MRACInputError) as info:
+        sweeps.gain_grid(np.linspace(0.2, 5.0, 1000), np.geomspace(0.1, 100.0, 1000), spec=SHORT, progress=False)
+    assert info.value.parameter == "gamma_scale" and "1,000,000 runs" in str(info.value) and not ran
+    with pytest.raises(ml.MRACInputError) as info:                    # one axis too long by itself
+        sweeps.gain_grid([1.0], np.geomspace(0.1, 100.0, sweeps.MAX_AXIS_POINTS + 1), spec=SHORT, progress=False)
+    assert info.value.parameter == "gamma_scale" and not ran
+
+
 def test_map_rejects_unknown_names_and_wrong_lengths(grid):
     with pytest.raises(ml.MRACInputError):
         grid.map("banana")
@@ -158,14 +189,13 @@ def test_plot_map_draws_labelled_axes_and_a_colour_bar(grid):
     fig.savefig(io.BytesIO(), format="png")                   # it renders
 
 
-def test_plot_map_marks_missing_cells_in_a_legend(wrong):
+def test_plot_map_names_missing_cells_in_the_colour_bar(wrong):
     fig = Figure()
     ax = fig.add_subplot()
-    sweeps.plot_map(ax, wrong, "blow_up_time", missing="still bounded")
-    legend = ax.get_legend()
-    assert (legend is not None) == bool((~wrong.diverged).any())
-    if legend is not None:
-        assert legend.get_texts()[0].get_text() == "still bounded"
+    _, bar = sweeps.plot_map(ax, wrong, "blow_up_time", missing="still bounded")
+    label = bar.ax.get_ylabel()
+    assert ("hatched grey: still bounded" in label) == bool((~wrong.diverged).any())
+    assert ax.get_legend() is None, "no key on the axes: it would cover cells"
 
 
 def test_plot_map_rejects_bad_rows_and_shapes(grid):
@@ -203,6 +233,18 @@ def test_sample_runs_rejects_bad_input_naming_it(kwargs, parameter):
     with pytest.raises(ml.MRACInputError) as info:
         sweeps.sample_runs(**kwargs)
     assert info.value.parameter == parameter
+
+
+def test_monte_carlo_refuses_a_run_count_too_large():
+    with pytest.raises(ml.MRACInputError) as info:
+        sweeps.sample_runs(sweeps.MAX_MONTE_CARLO_RUNS + 1, seed=1)
+    assert info.value.parameter == "runs" and "at most" in str(info.value)
+    with pytest.raises(ml.MRACInputError) as info:
+        sweeps.monte_carlo(10**12, seed=1, progress=False)
+    assert info.value.parameter == "runs"
+    with pytest.raises(ml.MRACInputError) as info:                     # few runs, but of an absurd order
+        sweeps.sample_runs(1000, seed=1, n=10**6)
+    assert info.value.parameter == "n" and "at most" in str(info.value)
 
 
 @pytest.fixture(scope="module")
@@ -243,6 +285,11 @@ def test_lyapunov_ratios_start_at_one_and_never_rise(mc):
         sweeps.lyapunov_ratios(mc.sweep, [60])
     with pytest.raises(ml.MRACInputError):
         sweeps.lyapunov_ratios(mc.sweep, [0], every=0)
+    with pytest.raises(ml.MRACInputError) as info:                     # each index is a full simulation
+        sweeps.lyapunov_ratios(mc.sweep, np.zeros(sweeps.MAX_FULL_RERUNS + 1, int))
+    assert info.value.parameter == "indices" and "at most" in str(info.value)
+    with pytest.raises(ml.MRACInputError):
+        sweeps.lyapunov_ratios(mc.sweep, ["one"])
 
 
 # -- the slider widget -----------------------------------------------------------------------------------------
@@ -256,7 +303,7 @@ def test_figure_sliders_redraw_on_change_and_carry_a_png():
         fig.subplots().plot([0, 1], [0, a])
         return f"a = {a}"
 
-    sliders = sweeps.FigureSliders(draw, {"a": widgets.IntSlider(value=1, min=0, max=3)}, figsize=(3, 2))
+    sliders = FigureSliders(draw, {"a": widgets.IntSlider(value=1, min=0, max=3)}, figsize=(3, 2))
     first = bytes(sliders.image.value)
     sliders.controls["a"].value = 3
     assert calls == [1, 3] and sliders.status_line == "a = 3" and bytes(sliders.image.value) != first
@@ -264,7 +311,26 @@ def test_figure_sliders_redraw_on_change_and_carry_a_png():
     data = bundle[0] if isinstance(bundle, tuple) else bundle
     assert "image/png" in data and data["text/plain"] == "a = 3"
     with pytest.raises(ml.MRACInputError):
-        sweeps.FigureSliders("not a function", {})
+        FigureSliders("not a function", {})
+    assert not hasattr(sweeps, "FigureSliders"), "the widget lives in mrac_lesson.widgets.sliders"
+
+
+def test_figure_sliders_draw_at_the_projector_style_size():
+    """The PNG is drawn at 100 dpi under the projector style, whatever style is active: 12-14 pt text."""
+    import ipywidgets as widgets
+    import matplotlib
+
+    sizes = {}
+
+    def draw(fig, a):
+        ax = fig.subplots()
+        ax.plot([0, 1], [0, a])
+        sizes["tick"] = ax.xaxis.get_ticklabels()[0].get_fontsize()
+        sizes["label"] = ax.set_xlabel("t (s)").get_fontsize()
+
+    with matplotlib.rc_context({"font.size": 6, "xtick.labelsize": 5, "axes.labelsize": 5}):
+        sliders = FigureSliders(draw, {"a": widgets.IntSlider(value=1)})
+    assert sliders.figure.dpi == 100 and sizes["tick"] >= 12 and sizes["label"] >= 12, sizes
 
 
 def test_grid_viewer_shows_the_chosen_run(grid):

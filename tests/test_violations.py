@@ -80,6 +80,59 @@ def test_gain_boundary_matches_the_integral_loop_argument():
     assert np.isnan(vi.gain_boundary(0.05, hi=5.0))                    # still stable at the top of the range
 
 
+@pytest.mark.parametrize("kwargs, parameter", [
+    (dict(rel_tol=0.0), "rel_tol"),            # looped forever: the bracket never gets below a ratio of 1
+    (dict(rel_tol=-1e-3), "rel_tol"),
+    (dict(rel_tol=float("nan")), "rel_tol"),   # returned the bracket's middle without bisecting
+    (dict(rel_tol=1.5), "rel_tol"),
+    (dict(rel_tol=1e-15), "rel_tol"),          # below what float64 can split
+    (dict(lo=float("inf")), "lo"),
+    (dict(lo=10.0, hi=1.0), "hi"),
+    (dict(lo=0.0), "lo"),
+])
+def test_gain_boundary_refuses_a_tolerance_or_bracket_it_cannot_finish(kwargs, parameter, monkeypatch):
+    calls = []
+    monkeypatch.setattr(vi, "linear_growth_rate", lambda *a, **k: calls.append(1) or 0.0)
+    with pytest.raises(ml.MRACInputError) as err:
+        vi.gain_boundary(0.05, **kwargs)
+    assert err.value.parameter == parameter and not calls, "refused before any linearisation"
+
+
+def test_gain_boundary_takes_a_bounded_number_of_steps(monkeypatch):
+    real, calls = vi.linear_growth_rate, []
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(vi, "linear_growth_rate", counted)
+    fine = vi.gain_boundary(0.05, lo=1e-40, hi=1e40, rel_tol=1e-12)    # a wide bracket, the finest tolerance
+    assert np.isfinite(fine) and len(calls) <= vi.MAX_BISECTION_STEPS + 4
+    assert fine == pytest.approx(vi.gain_boundary(0.05), rel=2e-3)
+
+
+def test_maps_and_responses_refuse_sizes_too_large(monkeypatch):
+    monkeypatch.setattr(vi, "simulate_batch", lambda *a, **k: pytest.fail("nothing should run"))
+    with pytest.raises(ml.MRACInputError) as err:
+        vi.lag_stability_map(np.linspace(0.01, 0.2, vi.MAX_MAP_LAGS + 1), [1.0])
+    assert err.value.parameter == "tau_a"
+    with pytest.raises(ml.MRACInputError) as err:
+        vi.lag_stability_map([0.05, 0.1], np.geomspace(1, 100, vi.MAX_MAP_POINTS))
+    assert err.value.parameter == "gamma_scale" and "at most" in str(err.value)
+    with pytest.raises(ml.MRACInputError) as err:
+        vi.input_to_sigma(None, np.logspace(-2, 3, vi.MAX_FREQUENCY_POINTS + 1))
+    assert err.value.parameter == "w"
+
+
+def test_a_constant_disturbance_is_absorbed_under_a_step_not_under_a_pure_sine():
+    """The answer to exit question 1 of 12: the command needs a constant part to absorb a constant offset."""
+    with_sine = ml.simulate(reference=ml.Sine(amplitude=1.0, frequency=0.3), disturbance=0.3, t_final=80)
+    step = ml.simulate(disturbance=0.3, t_final=80)
+    late = with_sine.t > 60
+    rms = np.sqrt(np.mean(np.sum(with_sine.e[late] ** 2, axis=1)))
+    assert step.final_error_norm < 1e-6 and rms > 1e-3, (step.final_error_norm, rms)
+
+
 def test_input_to_sigma_is_positive_real_without_lag():
     G = vi.input_to_sigma(None, np.logspace(-3, 4, 3000))
     assert np.all(G.real > 0)
@@ -97,10 +150,20 @@ def test_map_shapes_and_verdicts(small_map):
     m = small_map
     assert m.departure.shape == m.status.shape == m.growth_rate.shape == (2, 4)
     assert m.tolerance == pytest.approx(0.1 * np.linalg.norm([-1.5, -1.4, 2.0]))
-    assert m.stable[:, 0].all() and m.unstable[1, 2:].all() and m.stable[0].all()   # 0.02 s: boundary ~40
+    assert m.held[:, 0].all() and m.thrown[1, 2:].all() and m.held[0].all()   # 0.02 s: boundary ~40
     assert m.trusted.all()
     assert m.spec.t_final == 10 and m.spec.tau_a == 0.02
-    assert not np.any(m.stable & m.unstable)
+    assert not np.any(m.held & m.thrown)
+    assert m.final_error_norm.shape == (2, 4) and np.all(m.final_error_norm[m.held] < 1e-3)
+
+
+def test_thrown_runs_settle_at_another_estimate_where_the_tuned_point_is_locally_unstable(small_map):
+    """Past the boundary a run is not 'unstable': the tuned equilibrium is, and the run settles elsewhere."""
+    m = small_map
+    assert np.all(m.linear_unstable[m.thrown]), "every thrown run should sit where the tuned point is locally unstable"
+    assert np.all(m.status[m.thrown] == 0) and np.all(m.final_error_norm[m.thrown] < 0.05), (
+        "the thrown runs of this map should finish and track again (settled at their new estimates)")
+    assert np.all(m.departure[m.thrown] > m.tolerance)
 
 
 def test_map_boundary_falls_with_the_lag_and_agrees_with_the_linearisation(small_map):
@@ -116,7 +179,7 @@ def test_map_counts_untrusted_runs_as_neither():
     # at Gamma x 200 with tau_a = 0.2 s RK4 at 2 ms is past its step limit: status 2, not "unstable"
     m = vi.lag_stability_map([0.2], [1.0, 200.0], t_final=5)
     assert m.status[0, 1] == 2 and not m.trusted[0, 1]
-    assert not m.unstable[0, 1] and not m.stable[0, 1]
+    assert not m.thrown[0, 1] and not m.held[0, 1]
 
 
 @pytest.mark.parametrize("kwargs, parameter", [

@@ -2,7 +2,8 @@
 bound that ``V(t) <= V(0)`` gives, and how to move a run to another gain of the set.
 
 Every checker compares with numbers the package computes (simulations, ``theta*``, ``P``), never with a
-hard-coded result.
+hard-coded result. Each exercise's worked solution is a function of this module (``solve_<name>``), shown only on
+request by ``ml.exercises.solution(name)``. ``g`` is the Gamma scale (``Gamma = g diag(8, 8, 5)``).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from functools import lru_cache
 import numpy as np
 
 from . import Exercise, answer_number as _as_number, answer_vector as _as_vector, register
+
+import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
 
 NOTEBOOK = "10_admissible_set"
 
@@ -28,10 +31,6 @@ def _ml():
     import mrac_lesson
 
     return mrac_lesson
-
-
-
-
 
 
 def _gamma(g):
@@ -62,7 +61,7 @@ def _check_force_error(answer):
         return True, (f"phi(0) = -b_p theta* = {np.round(right, 6).tolist()}: -(a_p - a_m, b_m), the same for "
                       "every b_p. That is why e(t) depends on b_p only through |b_p| Gamma.")
     if np.allclose(value, -right, rtol=1e-6, atol=1e-9):
-        return False, ("right size, wrong sign: theta_tilde = theta_hat - theta*, and theta_hat(0) = 0, so "
+        return False, ("the sizes are right but every sign is flipped: theta_tilde = theta_hat - theta*, and theta_hat(0) = 0, so "
                        "phi(0) = -b_p theta*.")
     if np.allclose(value, -theta_star, rtol=1e-6, atol=1e-9):
         return False, ("that is theta_tilde(0) = -theta*; phi multiplies it by b_p = "
@@ -87,6 +86,12 @@ def _check_force_error(answer):
                    "phi(0) = b_p (0 - theta*).")
 
 
+def solve_force_error_start():
+    loop = ml.ClosedLoop.from_spec(b_p=0.5)         # the lesson's example with b_p = 0.5
+    theta_tilde0 = np.zeros(3) - loop.theta_star     # theta_tilde(0) = theta_hat(0) - theta*, theta_hat(0) = 0
+    return 0.5 * theta_tilde0                        # phi(0) = b_p theta_tilde(0)
+
+
 register(Exercise(
     name="force_error_start", notebook=NOTEBOOK, level="recall",
     prompt=(f"The lesson's example with b_p = {FORCE_B_P:g} (theta_hat(0) = 0). Give phi(0) = b_p theta_tilde(0), "
@@ -94,6 +99,7 @@ register(Exercise(
     checker=_check_force_error,
     wrong_answers=((6.0, 5.6, -8.0), (-3.0, -2.8, 4.0), (0.0, 0.0, 0.0)),
     hint="three numbers, e.g. answer = [1.0, 2.0, 3.0]",
+    solution=solve_force_error_start,
 ))
 
 
@@ -124,6 +130,11 @@ def _check_equivalent_scale(answer):
                    "Which combination of b_p and g does e(t) depend on?")
 
 
+def solve_equivalent_gamma_scale():
+    product = 0.5 * 4.0          # e(t) depends on b_p and g only through |b_p| g
+    return product / 2.0         # the g that gives b_p = 2 the same product
+
+
 register(Exercise(
     name="equivalent_gamma_scale", notebook=NOTEBOOK, level="apply",
     prompt=(f"The lesson's example with b_p = {EQUIVALENT_FROM[0]:g} and Gamma scale g = {EQUIVALENT_FROM[1]:g}. Give "
@@ -131,6 +142,7 @@ register(Exercise(
     checker=_check_equivalent_scale,
     wrong_answers=(4.0, 16.0),
     hint="one positive number, e.g. answer = 2.0",
+    solution=solve_equivalent_gamma_scale,
 ))
 
 
@@ -185,6 +197,14 @@ def _check_error_bound(answer):
                    "||e(t)||^2 <= 2 V(t) / lambda_min(P) <= 2 V(0) / lambda_min(P).")
 
 
+def solve_error_bound_from_V0():
+    loop = ml.ClosedLoop.from_spec()                           # the lesson's example
+    e0 = np.array([0.7, -0.4]) - np.zeros(2)                    # e(0) = x(0) - x_m(0)
+    theta_tilde0 = np.zeros(3) - loop.theta_star                # theta_hat(0) = 0
+    V0 = 0.5 * e0 @ loop.P @ e0 + 0.5 * abs(loop.plant.b_p) * theta_tilde0 @ np.linalg.solve(loop.Gamma, theta_tilde0)
+    return np.sqrt(2 * V0 / np.linalg.eigvalsh(loop.P)[0])      # lambda_min(P) ||e||^2 <= e'Pe <= 2 V <= 2 V(0)
+
+
 register(Exercise(
     name="error_bound_from_V0", notebook=NOTEBOOK, level="analyse",
     prompt=("For the lesson's example (x0 = (0.7, -0.4), x_m(0) = 0, theta_hat(0) = 0, Gamma = diag(8, 8, 5), "
@@ -193,6 +213,7 @@ register(Exercise(
     # lambda_max(P) instead of lambda_min, no factor 2, the error part of V(0) only, ||e(0)||
     wrong_answers=(1.664, 3.354, 1.899, 0.806),
     hint="one number (state units), e.g. answer = 2.5",
+    solution=solve_error_bound_from_V0,
 ))
 
 
@@ -223,6 +244,12 @@ def _check_equivalent_theta0(answer):
                    "- b_p theta* and note that b_p theta* = (a_p - a_m, b_m) does not depend on b_p.")
 
 
+def solve_equivalent_initial_estimate():
+    theta0 = np.array([0.3, -0.2, 0.5])     # the run at b_p = 2, g = 1: the product is already 0.5 * 4 = 2 * 1
+    # phi(0) = b_p theta0 - b_p theta*, and b_p theta* is the same at both gains: keep b_p theta0 equal
+    return (2.0 / 0.5) * theta0
+
+
 register(Exercise(
     name="equivalent_initial_estimate", notebook=NOTEBOOK, level="transfer",
     prompt=(f"A run of the lesson's example with b_p = {TRANSFER_FROM[0]:g}, g = {TRANSFER_FROM[1]:g} and "
@@ -231,4 +258,5 @@ register(Exercise(
     checker=_check_equivalent_theta0,
     wrong_answers=((0.3, -0.2, 0.5), (0.075, -0.05, 0.125)),
     hint="three numbers, e.g. answer = [0.1, 0.2, 0.3]",
+    solution=solve_equivalent_initial_estimate,
 ))

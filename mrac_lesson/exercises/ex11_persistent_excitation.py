@@ -2,7 +2,8 @@
 model, the direction one sinusoid leaves free, and a one-frequency command that pins everything.
 
 Every checker compares with what :mod:`mrac_lesson.excitation` computes from the reference model (ranks,
-steady-state regressors, the step-fit plane), never with a hard-coded result.
+steady-state regressors, the step-fit plane), never with a hard-coded result. Each exercise's worked solution is a
+function of this module (``solve_<name>``), shown only on request by ``ml.exercises.solution(name)``.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import Exercise, register
+
+import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
 
 NOTEBOOK = "11_persistent_excitation"
 
@@ -87,6 +90,15 @@ def _check_frequencies(answer):
     return False, f"more than needed: {right} frequencies already pin all {n_params} parameters."
 
 
+def solve_frequencies_for_order_three():
+    from mrac_lesson import excitation
+
+    spec3 = ml.LoopSpec(a_p=(1.0, 2.0, 1.5), b_p=1.0, a_m=(8.0, 12.0, 6.0), b_m=8.0)   # model (s + 2)^3
+    count = excitation.frequencies_needed(spec3.order + 1)       # two directions per frequency: ceil(4 / 2)
+    assert excitation.excitation(spec3, excitation.sum_of_sines(count).frequencies).pins_all, "they pin all four"
+    return count
+
+
 register(Exercise(
     name="frequencies_for_order_three", notebook=NOTEBOOK, level="recall",
     prompt=("A loop of order n = 3 (model (s + 2)^3) has n + 1 = 4 parameters. How many distinct frequencies must a "
@@ -94,6 +106,7 @@ register(Exercise(
     checker=_check_frequencies,
     wrong_answers=(4, 3, 1),
     hint="one whole number, e.g. answer = 5",
+    solution=solve_frequencies_for_order_three,
 ))
 
 
@@ -151,6 +164,14 @@ def _check_step_relation(answer):
                    "theta' omega = theta*' omega, with theta* = ((a_p - a_m) / b_p, b_m / b_p).")
 
 
+def solve_step_relation_bm8():
+    spec = ml.LESSON_EXAMPLE.replace(b_m=8.0)
+    A_m = ml.companion_matrix(spec.a_m)
+    x_rest = np.linalg.solve(-A_m, ml.input_vector(2) * spec.b_m)  # where the model rests: (b_m / a_m1, 0) = (2, 0)
+    omega_ss = np.append(x_rest, 1.0)                               # the regressor at rest, r = 1
+    return omega_ss, omega_ss @ ml.ClosedLoop(spec).theta_star      # theta' omega_ss = theta*' omega_ss
+
+
 register(Exercise(
     name="step_relation_bm8", notebook=NOTEBOOK, level="apply",
     prompt=(f"The lesson's plant and A_m, but b_m = {STEP_B_M:g} (the model's DC gain is 2), unit step. Give (w, d) such "
@@ -158,6 +179,7 @@ register(Exercise(
     checker=_check_step_relation,
     wrong_answers=(([1, 0, 1], 2.5), ([1, 0, 1], 0.5), ([2, 1, 1], 1.0)),
     hint="a pair, e.g. answer = ([1, 0, 1], 0.5)",
+    solution=solve_step_relation_bm8,
 ))
 
 
@@ -191,6 +213,13 @@ def _check_unpinned(answer):
                    "Im v (a cross product).")
 
 
+def solve_unpinned_direction():
+    from mrac_lesson import excitation
+
+    v = excitation.steady_regressor(None, 0.3)   # omega_ss(t) = Re v sin + Im v cos: both directions are pinned
+    return np.cross(v.real, v.imag)              # the one direction orthogonal to both
+
+
 register(Exercise(
     name="unpinned_direction", notebook=NOTEBOOK, level="analyse",
     prompt=(f"The lesson's loop driven by one sine at {ONE_SINE_HZ:g} Hz. Give a vector (3 numbers) along which "
@@ -198,6 +227,7 @@ register(Exercise(
     checker=_check_unpinned,
     wrong_answers=((0, 1, 0), (1, 0, -1), (1, 0, 1)),
     hint="three numbers, e.g. answer = [1, 2, 3]",
+    solution=solve_unpinned_direction,
 ))
 
 
@@ -228,6 +258,11 @@ def _check_one_frequency(answer):
     return False, f"that command pins {found.rank} of {found.n_params} combinations."
 
 
+def solve_one_frequency_pins_all():
+    c, f = 1.0, 0.3     # a constant part pins one direction, one sine two more: 1 + 2 = 3 parameters
+    return c, f
+
+
 register(Exercise(
     name="one_frequency_pins_all", notebook=NOTEBOOK, level="transfer",
     prompt=("Design r(t) = c + A sin(2 pi f t) with ONE frequency that drives theta_hat to theta* in the lesson's "
@@ -235,4 +270,5 @@ register(Exercise(
     checker=_check_one_frequency,
     wrong_answers=((0.0, 0.3), (1.0, 0.0)),
     hint="a pair of numbers, e.g. answer = (0.0, 0.5)",
+    solution=solve_one_frequency_pins_all,
 ))

@@ -2,7 +2,10 @@
 the stability boundary of a slower actuator lag, and the term a sigma-modification (leakage) adds to ``V_dot``.
 
 Every checker compares with numbers the package computes (the diagnostics at a state, a simulation, the
-linearisation of :mod:`mrac_lesson.violations`, the loop's ``Gamma``), never with a hard-coded result.
+linearisation of :mod:`mrac_lesson.violations`, the loop's ``Gamma``), never with a hard-coded result. Each
+exercise's worked solution is a function of this module (``solve_<name>``), shown only on request by
+``ml.exercises.solution(name)``. A multiplier of ``Gamma`` is the Gamma scale (``k_p`` is kept for the
+high-frequency gain).
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ from functools import lru_cache
 import numpy as np
 
 from . import Exercise, answer_number as _as_number, register
+
+import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
 
 NOTEBOOK = "12_beyond_the_theorem"
 
@@ -30,8 +35,6 @@ def _ml():
     import mrac_lesson
 
     return mrac_lesson
-
-
 
 
 # -- 1. recall: the extra term of a disturbance ----------------------------------------------------------------
@@ -57,7 +60,7 @@ def _check_extra(answer):
         return True, (f"b_p sigma_e d = {right:.4g}. It is negative here because b_p < 0 and sigma_e d > 0; "
                       "at other states it is positive. No sign is fixed, and the law cannot cancel it.")
     if np.isclose(value, -right, rtol=1e-3):
-        return False, ("right size, wrong sign: the term carries b_p itself (here -2), not |b_p|; and e = x - x_m "
+        return False, ("the size is right, the sign is not: the term carries b_p itself (here -2), not |b_p|; and e = x - x_m "
                        "(plant minus model), so sigma_e > 0 here")
     if np.isclose(value, right / EXTRA_STATE["b_p"], rtol=1e-3):
         return False, "you left out b_p: the disturbance enters the error equation as b_p b0 d, like the input"
@@ -74,6 +77,13 @@ def _check_extra(answer):
     return False, "compute sigma_e = e^T P b0 with e = x - x_m and P b0 = (1/8, 5/32), then multiply by b_p and d"
 
 
+def solve_disturbance_extra_term():
+    P_b0 = ml.ClosedLoop.from_spec().Pb0                 # the lesson's model and Q = I: (1/8, 5/32)
+    e = np.array([1.2, 0.0]) - np.array([1.0, 0.0])      # e = x - x_m
+    sigma_e = e @ P_b0
+    return -2.0 * sigma_e * 0.3                          # b_p sigma_e d, with b_p = -2 itself (not |b_p|)
+
+
 register(Exercise(
     name="disturbance_extra_term",
     notebook=NOTEBOOK,
@@ -83,6 +93,7 @@ register(Exercise(
     checker=_check_extra,
     wrong_answers=(0.015, 0.0075, -0.03, 0.0),
     hint="give one number: the extra term b_p sigma_e d at that state",
+    solution=solve_disturbance_extra_term,
 ))
 
 
@@ -104,7 +115,7 @@ def _check_windup(answer):
         return True, (f"the simulation's slope is {right:.4f} 1/s. The law keeps integrating a constant "
                       "sigma_e = -0.025 that no estimate can remove: the actuator cannot deliver more.")
     if abs(value + right) <= WINDUP_TOLERANCE * abs(right):
-        return False, ("wrong sign: sigma_e is negative (the plant sits below the model) and the law has a "
+        return False, ("the sign is off: sigma_e is negative (the plant sits below the model) and the law has a "
                        "minus sign, theta_r_dot = -s_b Gamma_r r sigma_e")
     if abs(value - right * 8 * 0.8 / 5) <= WINDUP_TOLERANCE * abs(right):
         return False, "that is the slope of theta_x1 (gain 8, regressor x1 = 0.8); theta_r has gain 5 and r = 1"
@@ -117,6 +128,12 @@ def _check_windup(answer):
                    "theta_r_dot = -s_b Gamma_r r sigma_e with sigma_e = e^T P b0")
 
 
+def solve_windup_rate():
+    P_b0 = ml.ClosedLoop.from_spec().Pb0
+    sigma_e = np.array([0.8 - 1.0, 0.0]) @ P_b0          # plant held at x1 = 0.8, model at 1
+    return -1.0 * 5.0 * 1.0 * sigma_e                    # theta_r_dot = -s_b Gamma_r r sigma_e
+
+
 register(Exercise(
     name="windup_rate",
     notebook=NOTEBOOK,
@@ -125,6 +142,7 @@ register(Exercise(
     checker=_check_windup,
     wrong_answers=(-0.125, 0.16, 1.0),
     hint="give one number in 1/s",
+    solution=solve_windup_rate,
 ))
 
 
@@ -157,14 +175,21 @@ def _check_lag(answer):
                    "on the map")
 
 
+def solve_slower_lag_boundary():
+    product = 0.8                # Gamma scale x tau_a stayed near 0.8 along the map's boundary
+    return product / 0.4         # check: violations.gain_boundary(0.4) is about 2.3
+
+
 register(Exercise(
     name="slower_lag_boundary",
     notebook=NOTEBOOK,
     level="analyse",
-    prompt="the Gamma scale at which the tuned loop with an actuator lag tau_a = 0.4 s loses stability (within 20 %)",
+    prompt=("the Gamma scale at which the tuned equilibrium with an actuator lag tau_a = 0.4 s loses local stability "
+            "(within 20 %)"),
     checker=_check_lag,
     wrong_answers=(8.4, 4.2, 0.5),
     hint="give one number: a factor of diag(8, 8, 5)",
+    solution=solve_slower_lag_boundary,
 ))
 
 
@@ -208,6 +233,14 @@ def _check_leak(answer):
                   "have drifted farther than |theta*|, which bounds the drift")
 
 
+def solve_leakage_term():
+    # dV/dtheta_hat = |b_p| Gamma^-1 theta_tilde, along -sigma_l Gamma theta_hat: Gamma^-1 Gamma cancels
+    def leak(theta_tilde, theta_hat, sigma_l, b_p):
+        return -sigma_l * abs(b_p) * theta_tilde @ theta_hat
+
+    return leak
+
+
 register(Exercise(
     name="leakage_term",
     notebook=NOTEBOOK,
@@ -222,4 +255,5 @@ register(Exercise(
         -0.1,
     ),
     hint="give a function of (theta_tilde, theta_hat, sigma_l, b_p) returning one number",
+    solution=solve_leakage_term,
 ))

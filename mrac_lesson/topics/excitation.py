@@ -21,7 +21,8 @@ With ``n + 1`` parameters a sum of ``k`` sines pins ``min(2k, n + 1)`` of them
 (:func:`pinned_count`), so ``ceil((n + 1) / 2)`` frequencies suffice
 (:func:`frequencies_needed`); :func:`sum_of_sines` builds such commands.
 The condition on the command is *persistent excitation*, treated in
-Chapter 10 of the course.
+Chapter 10 of the course. A command holds at most :data:`MAX_FREQUENCIES`
+distinct frequencies (more is refused, naming the parameter).
 """
 
 from __future__ import annotations
@@ -39,10 +40,13 @@ from ..core.systems import input_vector
 from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
 
 __all__ = ["StepFit", "step_fit", "steady_regressor", "Excitation", "excitation", "pinned_count", "excitation_gramian",
-           "frequencies_needed", "sum_of_sines", "parameter_error_norm", "excitation_sliders"]
+           "frequencies_needed", "sum_of_sines", "parameter_error_norm", "excitation_sliders", "MAX_FREQUENCIES"]
 
 #: Singular values below this fraction of the largest count as zero in :func:`excitation`'s rank.
 RANK_TOL = 1e-9
+#: Most distinct frequencies in one command (:func:`excitation`, :func:`sum_of_sines`): ``n + 1`` parameters
+#: need ``ceil((n + 1) / 2)``, so 50 covers a loop of order 99.
+MAX_FREQUENCIES = 50
 
 
 def steady_regressor(spec: LoopSpec | None = None, frequency: float = 0.0) -> np.ndarray:
@@ -189,12 +193,15 @@ def excitation(spec: LoopSpec | None = None, frequencies=(), *, constant: bool =
     ----------
     spec : LoopSpec, optional
     frequencies : sequence of float
-        Positive, distinct frequencies in Hz (may be empty).
+        Positive, distinct frequencies in Hz (may be empty; at most :data:`MAX_FREQUENCIES`).
     constant : bool
         Whether ``r`` has a nonzero constant part.
     """
     spec = spec_from(spec)
     freqs = as_finite_vector(frequencies, "frequencies") if np.size(frequencies) else np.zeros(0)
+    if freqs.size > MAX_FREQUENCIES:
+        raise MRACInputError("frequencies", f"holds {freqs.size:,} frequencies; a command has at most "
+                                            f"{MAX_FREQUENCIES} (n + 1 parameters need ceil((n + 1) / 2))")
     if np.any(freqs <= 0):
         raise MRACInputError("frequencies", f"must be positive (Hz); a constant part is constant=True, got "
                                             f"{short_repr(freqs)}")
@@ -244,7 +251,7 @@ def sum_of_sines(k: int, base_frequency: float = 0.3, amplitude: float = 4.0, *,
     Parameters
     ----------
     k : int
-        Number of distinct frequencies, >= 1.
+        Number of distinct frequencies, 1 to :data:`MAX_FREQUENCIES`.
     base_frequency : float
         ``f_0`` in Hz.
     amplitude : float
@@ -259,6 +266,8 @@ def sum_of_sines(k: int, base_frequency: float = 0.3, amplitude: float = 4.0, *,
     """
     if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 1:
         raise MRACInputError("k", f"must be a positive integer (number of frequencies), got {short_repr(k)}")
+    if k > MAX_FREQUENCIES:
+        raise MRACInputError("k", f"asks for {int(k):,} frequencies; a command has at most {MAX_FREQUENCIES}")
     f0 = as_positive_scalar(base_frequency, "base_frequency")
     amp = as_finite_scalar(amplitude, "amplitude")
     if amp == 0:
@@ -309,16 +318,16 @@ def excitation_gramian(result, window: float) -> np.ndarray:
     return np.trapezoid(products, t[keep], axis=0) if hasattr(np, "trapezoid") else np.trapz(products, t[keep], axis=0)
 
 
-def excitation_sliders(spec: LoopSpec | None = None, *, t_final: float = 60.0, dpi: int = 80):
+def excitation_sliders(spec: LoopSpec | None = None, *, t_final: float = 60.0, dpi: int = 100):
     """Sliders for the number of frequencies and the base frequency: ``||theta_tilde(t)||`` on a log scale.
 
     Each move runs one :func:`~mrac_lesson.simulate` of ``t_final`` seconds with :func:`sum_of_sines`
-    (``11_persistent_excitation``). Returns a :class:`~mrac_lesson.sweeps.FigureSliders`.
+    (``11_persistent_excitation``). Returns a :class:`~mrac_lesson.widgets.sliders.FigureSliders`.
     """
     import ipywidgets as widgets
 
     from ..core.simulation import simulate
-    from .sweeps import FigureSliders
+    from ..widgets.sliders import FigureSliders
 
     spec = spec_from(spec).replace(t_final=as_positive_scalar(t_final, "t_final"))
     n_params = spec.order + 1
@@ -339,4 +348,4 @@ def excitation_sliders(spec: LoopSpec | None = None, *, t_final: float = 60.0, d
         ax.grid(True, alpha=0.4)
         return f"k = {k}, f0 = {base_frequency:g} Hz: final ||theta_hat - theta*|| = {parameter_error_norm(res)[-1]:.2e}"
 
-    return FigureSliders(draw, controls, figsize=(9.0, 3.4), dpi=dpi)
+    return FigureSliders(draw, controls, figsize=(9.5, 3.6), dpi=dpi)

@@ -16,15 +16,21 @@ sweep being ONE call of :func:`~mrac_lesson.simulate_batch`:
   error that ``V(t) <= V(0)`` implies; :func:`worst_case` picks the run to
   re-simulate in full, and :func:`lyapunov_ratios` re-simulates a subset to
   get ``V(t)/V(0)`` along the trajectories.
-* :class:`FigureSliders` is a light slider widget around one matplotlib
-  figure (the figure is rendered to PNG, so a notebook saved without a kernel
-  still shows it); :func:`grid_viewer` uses it to browse the runs of a grid.
+* :func:`grid_viewer` browses the runs of a grid with sliders
+  (:class:`~mrac_lesson.widgets.sliders.FigureSliders`, a figure rendered to
+  PNG, so a notebook read without a kernel still shows it).
+
+Every size a caller can pass is bounded and refused up front, naming the
+parameter (:data:`MAX_AXIS_POINTS` values per grid axis, :data:`MAX_GRID_RUNS`
+runs per grid, :data:`MAX_MONTE_CARLO_RUNS` random runs,
+:data:`MAX_FULL_RERUNS` full re-simulations).
 
 Why the maps have stripes (derived in ``10_admissible_set``): with
 ``phi = b_p theta_tilde`` the error model reads ``e_dot = A_m e + b0 phi^T omega``,
 ``phi_dot = -s_b b_p Gamma omega sigma_e``, and ``phi(0) = -b_p theta*`` does
 not depend on ``b_p`` when ``theta_hat(0) = 0``; so ``e(t)`` and ``b_p u(t)``
 depend on ``b_p`` and ``g`` only through ``|b_p| g`` (:attr:`GainGrid.gain_product`).
+(``g`` is the Gamma scale, ``gamma_scale``; ``k_p`` is kept for the high-frequency gain.)
 """
 
 from __future__ import annotations
@@ -42,7 +48,8 @@ from ..core.systems import SignDefiniteSet
 from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
 
 __all__ = ["GainGrid", "gain_grid", "log_grid", "along_diagonals", "plot_map", "MAPS", "sample_runs", "MonteCarlo", "monte_carlo",
-           "lyapunov_values", "worst_case", "lyapunov_ratios", "FigureSliders", "grid_viewer"]
+           "lyapunov_values", "worst_case", "lyapunov_ratios", "grid_viewer", "MAX_AXIS_POINTS", "MAX_GRID_RUNS",
+           "MAX_MONTE_CARLO_RUNS", "MAX_SAMPLE_VALUES", "MAX_FULL_RERUNS"]
 
 #: The maps a :class:`GainGrid` offers, with the colour-bar label of each (units included).
 MAPS = {
@@ -52,6 +59,18 @@ MAPS = {
     "t_settle": "settling time (s)",
     "blow_up_time": "blow-up time (s)",
 }
+#: Most values of one grid axis (:func:`log_grid`, each axis of :func:`gain_grid`).
+MAX_AXIS_POINTS = 1000
+#: Most runs of one :func:`gain_grid` (rows times columns): the notebook's grid has 930; 20,000 runs of the
+#: lesson's example take tens of seconds.
+MAX_GRID_RUNS = 20_000
+#: Most random runs of one :func:`monte_carlo` (the notebook draws 10,000).
+MAX_MONTE_CARLO_RUNS = 100_000
+#: Most random numbers :func:`sample_runs` draws in one call (runs times the per-run settings of order ``n``).
+MAX_SAMPLE_VALUES = 20_000_000
+#: Most runs :func:`lyapunov_ratios` re-simulates in full (each a separate simulation).
+MAX_FULL_RERUNS = 2000
+
 #: Further maps of a :class:`GainGrid` (no colour-bar label of their own).
 _OTHER_MAPS = ("status", "diverged", "success", "gain_product")
 
@@ -72,7 +91,10 @@ def log_grid(lo: float, hi: float, ratio: float | None = None, points: int | Non
     ratio : float, optional
         Step factor, > 1.
     points : int, optional
-        Number of values, >= 2.
+        Number of values, 2 to :data:`MAX_AXIS_POINTS`.
+
+    A ``ratio`` so close to 1 that the grid would hold more than :data:`MAX_AXIS_POINTS` values is refused,
+    with the smallest ratio that fits.
     """
     lo = as_positive_scalar(lo, f"{parameter} lo")
     hi = as_positive_scalar(hi, f"{parameter} hi")
@@ -83,11 +105,22 @@ def log_grid(lo: float, hi: float, ratio: float | None = None, points: int | Non
     if points is not None:
         if not isinstance(points, (int, np.integer)) or isinstance(points, bool) or points < 2:
             raise MRACInputError("points", f"must be an integer >= 2, got {short_repr(points)}")
+        if points > MAX_AXIS_POINTS:
+            raise MRACInputError("points", f"asks for {int(points):,} values; a grid axis holds at most "
+                                           f"{MAX_AXIS_POINTS:,}")
         return np.geomspace(lo, hi, int(points))
     ratio = as_positive_scalar(ratio, "ratio")
     if ratio <= 1.0:
         raise MRACInputError("ratio", f"must be > 1, got {ratio:g}")
-    count = int(np.floor(np.log(hi / lo) / np.log(ratio) + 1e-9)) + 1
+    span = np.log(hi) - np.log(lo)                    # in logs: hi / lo may overflow float64
+    steps = span / np.log(ratio)
+    if not np.isfinite(steps) or steps + 1 > MAX_AXIS_POINTS:
+        needed = np.exp(span / (MAX_AXIS_POINTS - 1))
+        shown = f"{steps + 1:,.0f}" if np.isfinite(steps) else "too many"
+        raise MRACInputError("ratio", f"steps of {ratio:.12g} from {lo:g} to {hi:g} make {shown} values; a grid "
+                                      f"axis holds at most {MAX_AXIS_POINTS:,}, which needs a ratio of at least "
+                                      f"{needed:.6g}")
+    count = int(np.floor(steps + 1e-9)) + 1
     return lo * ratio ** np.arange(count)
 
 
@@ -95,6 +128,8 @@ def _axis(values, parameter, positive):
     arr = as_finite_vector(values, parameter)
     if arr.size == 0:
         raise MRACInputError(parameter, "is empty: a grid needs at least one value")
+    if arr.size > MAX_AXIS_POINTS:
+        raise MRACInputError(parameter, f"has {arr.size:,} values; a grid axis holds at most {MAX_AXIS_POINTS:,}")
     if positive and np.any(arr <= 0):
         raise MRACInputError(parameter, f"must be positive, got {short_repr(arr)}")
     if not positive and np.any(arr == 0):
@@ -238,7 +273,8 @@ def gain_grid(b_p, gamma_scale, *, sign_b="right", spec: LoopSpec | None = None,
     b_p : sequence of float
         Plant gains (nonzero; both signs allowed, e.g. a set and its negative twin).
     gamma_scale : sequence of float
-        Positive scales ``g`` of the spec's adaptation gain.
+        Positive scales ``g`` of the spec's adaptation gain. The grid (``len(b_p) * len(gamma_scale)`` runs)
+        holds at most :data:`MAX_GRID_RUNS` runs; a larger one is refused before anything runs, with its size.
     sign_b : {'right', 'wrong'} or {+1, -1}
         ``'right'``: ``s_b = sgn b_p`` (the theorem's case); ``'wrong'``: ``s_b = -sgn b_p``; a number: that sign
         for every run.
@@ -256,6 +292,11 @@ def gain_grid(b_p, gamma_scale, *, sign_b="right", spec: LoopSpec | None = None,
     spec = spec_from(spec)
     b_p = _axis(b_p, "b_p", positive=False)
     gamma_scale = _axis(gamma_scale, "gamma_scale", positive=True)
+    runs = b_p.size * gamma_scale.size
+    if runs > MAX_GRID_RUNS:
+        raise MRACInputError("gamma_scale", f"the grid of {b_p.size:,} gains b_p x {gamma_scale.size:,} Gamma "
+                                            f"scales would need {runs:,} runs; at most {MAX_GRID_RUNS:,} are run "
+                                            "in one grid (use a coarser grid, or fewer gains)")
     signs = _signs(sign_b, b_p)
     Gamma_0 = np.array(spec.Gamma_matrix, dtype=float)
     B, G = np.meshgrid(b_p, gamma_scale, indexing="ij")
@@ -302,7 +343,8 @@ def plot_map(ax, grid: GainGrid, values, *, label: str | None = None, log: bool 
     """Draw one map of ``grid`` as a heat map on ``ax``: ``|b_p|`` across, the Gamma scale ``g`` up, log axes.
 
     Cells without a value (``nan``: a run that did not finish, a run that never settled, a run that did not
-    blow up) are drawn hatched grey and named in the colour bar's label by ``missing``.
+    blow up) are drawn hatched grey and named by ``missing`` on a second line of the colour bar's label (a key
+    on the axes would cover cells).
 
     Parameters
     ----------
@@ -324,7 +366,7 @@ def plot_map(ax, grid: GainGrid, values, *, label: str | None = None, log: bool 
     (QuadMesh, Colorbar)
     """
     from matplotlib.colors import LogNorm, Normalize
-    from matplotlib.patches import Patch, Rectangle
+    from matplotlib.patches import Rectangle
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
     name = values if isinstance(values, str) else None
@@ -363,13 +405,14 @@ def plot_map(ax, grid: GainGrid, values, *, label: str | None = None, log: bool 
             axis.set_major_locator(FixedLocator(ticks))
             axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
             axis.set_minor_formatter(NullFormatter())
-    ax.set_xlabel(r"plant gain $|b_p|$ (input-to-state gain, log scale)")
+    ax.set_xlabel(r"plant gain $|b_p|$ ($\dot x_n$ per unit of $u$, log scale)")
     ax.set_ylabel(r"$\Gamma$ scale $g$ ($\Gamma=g\,\Gamma_0$, log scale)")
+    ax.grid(False)                                   # grid lines would cross the cells
     bar = ax.figure.colorbar(mesh, ax=ax)
-    bar.set_label(label if label is not None else MAPS.get(name, name or "value"))
-    if holes.any():
-        ax.legend(handles=[Patch(facecolor="0.85", hatch="//", edgecolor="0.6", label=missing)],
-                  loc="lower left", fontsize="small", framealpha=0.9)
+    text = label if label is not None else MAPS.get(name, name or "value")
+    if holes.any():                                  # named in the colour bar's label: a key would cover cells
+        text += f"\nhatched grey: {missing}"
+    bar.set_label(text)
     return mesh, bar
 
 
@@ -385,7 +428,7 @@ def sample_runs(runs: int, *, seed: int, b_set=(0.2, 5.0), both_signs: bool = Tr
     Parameters
     ----------
     runs : int
-        Number of runs (>= 1).
+        Number of runs, 1 to :data:`MAX_MONTE_CARLO_RUNS`.
     seed : int
         Seed of :func:`numpy.random.default_rng`; the same seed gives the same runs.
     b_set : (float, float) or SignDefiniteSet
@@ -398,7 +441,8 @@ def sample_runs(runs: int, *, seed: int, b_set=(0.2, 5.0), both_signs: bool = Tr
     x0_range, xm0_range, theta0_range : float
         Each component of ``x0``, ``xm0``, ``theta0`` uniform on ``[-range, range]``.
     n : int
-        Plant order (that of the spec the runs are given to).
+        Plant order (that of the spec the runs are given to); ``runs * (4 n + 2)`` numbers are drawn, at most
+        :data:`MAX_SAMPLE_VALUES`.
 
     Returns
     -------
@@ -407,10 +451,17 @@ def sample_runs(runs: int, *, seed: int, b_set=(0.2, 5.0), both_signs: bool = Tr
     """
     if not isinstance(runs, (int, np.integer)) or isinstance(runs, bool) or runs < 1:
         raise MRACInputError("runs", f"must be a positive integer, got {short_repr(runs)}")
+    if runs > MAX_MONTE_CARLO_RUNS:
+        raise MRACInputError("runs", f"asks for {int(runs):,} runs; a Monte Carlo runs at most "
+                                     f"{MAX_MONTE_CARLO_RUNS:,} (split it into several seeds)")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise MRACInputError("seed", f"must be an integer (the same seed gives the same runs), got {short_repr(seed)}")
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
         raise MRACInputError("n", f"must be a positive integer, got {short_repr(n)}")
+    values = int(runs) * (4 * int(n) + 2)                # a_p, x0, xm0 (n each), theta0 (n + 1), b_p, sign_b
+    if values > MAX_SAMPLE_VALUES:
+        raise MRACInputError("n", f"{int(runs):,} runs of order {int(n):,} would draw {values:,} numbers; at most "
+                                  f"{MAX_SAMPLE_VALUES:,} are drawn in one call")
     b_set = b_set if isinstance(b_set, SignDefiniteSet) else SignDefiniteSet(*_pair(b_set, "b_set"))
     b_lo, b_hi = sorted((abs(b_set.b_lo), abs(b_set.b_hi)))
     a_lo, a_hi = _pair(a_range, "a_range")
@@ -557,6 +608,7 @@ def lyapunov_ratios(sweep: BatchResult, indices, *, every: int = 10):
     ----------
     sweep : BatchResult
     indices : sequence of int
+        At most :data:`MAX_FULL_RERUNS` run numbers (each is simulated in full).
     every : int
         Keep every ``every``-th sample (the curves are for a figure).
 
@@ -568,7 +620,16 @@ def lyapunov_ratios(sweep: BatchResult, indices, *, every: int = 10):
     """
     from ..core.simulation import simulate
 
-    indices = [int(j) for j in np.atleast_1d(np.asarray(indices, dtype=np.int64))]
+    try:
+        chosen = np.atleast_1d(np.asarray(indices, dtype=np.int64))
+    except (TypeError, ValueError, OverflowError):
+        raise MRACInputError("indices", f"must be run numbers, got {short_repr(indices)}") from None
+    if chosen.ndim != 1:
+        raise MRACInputError("indices", f"must be a flat list of run numbers, got shape {chosen.shape}")
+    if chosen.size > MAX_FULL_RERUNS:
+        raise MRACInputError("indices", f"names {chosen.size:,} runs; at most {MAX_FULL_RERUNS:,} are "
+                                        "re-simulated in full in one call")
+    indices = [int(j) for j in chosen]
     if not indices or min(indices) < 0 or max(indices) >= sweep.runs:
         raise MRACInputError("indices", f"must be run numbers in 0..{sweep.runs - 1}")
     if not isinstance(every, (int, np.integer)) or every < 1:
@@ -582,81 +643,18 @@ def lyapunov_ratios(sweep: BatchResult, indices, *, every: int = 10):
     return t, ratios
 
 
-# -- a light slider widget around one figure ---------------------------------------------------------------------
-class FigureSliders:
-    """Sliders that redraw one matplotlib figure, rendered to PNG (``10_admissible_set``, ``11_persistent_excitation``).
-
-    ``draw(fig, **values)`` is called with a cleared figure and the controls' values at every change. The
-    figure never touches pyplot; a notebook saved without a kernel shows the PNG of the last drawing.
-
-    Parameters
-    ----------
-    draw : callable
-        ``draw(fig, **values)``; may return a line of plain text, shown under the figure as :attr:`status_line`.
-    controls : dict
-        ``{keyword: ipywidgets control}``.
-    figsize : (float, float)
-    dpi : int
-    """
-
-    def __init__(self, draw, controls: dict, *, figsize=(10.0, 3.6), dpi: int = 80, layout: str | None = "tight"):
-        import ipywidgets as widgets
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        if not callable(draw):
-            raise MRACInputError("draw", "must be a function draw(fig, **values)")
-        self._draw = draw
-        self.controls = dict(controls)
-        self.figure = Figure(figsize=figsize, dpi=dpi, layout=layout)
-        FigureCanvasAgg(self.figure)
-        self.image = widgets.Image(format="png")
-        self.status = widgets.Label()
-        self.status_line = ""
-        for control in self.controls.values():
-            control.observe(self._on_change, names="value")
-        self.widget = widgets.VBox([widgets.HBox(list(self.controls.values())), self.image, self.status])
-        self.update()
-
-    def values(self) -> dict:
-        """The controls' current values."""
-        return {name: control.value for name, control in self.controls.items()}
-
-    def _on_change(self, _change):
-        self.update()
-
-    def update(self):
-        """Redraw with the controls' current values."""
-        import io
-
-        self.figure.clear()
-        line = self._draw(self.figure, **self.values())
-        self.status_line = "" if line is None else str(line)
-        self.status.value = self.status_line
-        buffer = io.BytesIO()
-        self.figure.savefig(buffer, format="png")
-        self.image.value = buffer.getvalue()
-
-    def _repr_mimebundle_(self, **kwargs):
-        """The live widget, plus the PNG and the status line for viewers without a kernel."""
-        import base64
-
-        bundle = self.widget._repr_mimebundle_(**kwargs)
-        data = bundle[0] if isinstance(bundle, tuple) else bundle
-        png = base64.b64encode(bytes(self.image.value)).decode("ascii")
-        data = dict(data, **{"image/png": png, "text/plain": self.status_line or "FigureSliders"})
-        return (data, bundle[1]) if isinstance(bundle, tuple) else data
-
-
-def grid_viewer(grid: GainGrid, values: str = "final_error_norm", *, rows=None, dpi: int = 80) -> FigureSliders:
+# -- browsing a grid ---------------------------------------------------------------------------------------------
+def grid_viewer(grid: GainGrid, values: str = "final_error_norm", *, rows=None, dpi: int = 100):
     """Sliders over the ``b_p`` and ``g`` of ``grid``: the map with the chosen cell marked, and that run's ``||e(t)||``.
 
     Used in ``10_admissible_set``; each move re-simulates one run with :func:`~mrac_lesson.simulate`.
+    Returns a :class:`~mrac_lesson.widgets.sliders.FigureSliders`.
     """
     import ipywidgets as widgets
 
-    from ..widgets import plotting
     from ..core.simulation import simulate
+    from ..widgets import plotting
+    from ..widgets.sliders import FigureSliders
 
     rows = np.ones(grid.shape[0], bool) if rows is None else np.asarray(rows, bool)
     row_index = np.flatnonzero(rows)
@@ -678,4 +676,4 @@ def grid_viewer(grid: GainGrid, values: str = "final_error_norm", *, rows=None, 
         return (f"b_p = {grid.b_p[i]:.3g}, g = {grid.gamma_scale[j]:.3g} (|b_p| g = "
                 f"{abs(grid.b_p[i]) * grid.gamma_scale[j]:.3g}): {res.message}")
 
-    return FigureSliders(draw, controls, figsize=(11.0, 3.8), dpi=dpi)
+    return FigureSliders(draw, controls, figsize=(9.5, 4.0), dpi=dpi)

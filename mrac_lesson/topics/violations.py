@@ -13,13 +13,21 @@ notebook ``12_beyond_the_theorem`` calls:
   equilibrium, the fastest growth rate of a small deviation;
 * :func:`lag_stability_map` -- a sweep over (actuator lag ``tau_a``, scale of ``Gamma``) of how far the
   estimates are thrown from the tuned values, with the linearisation's verdict at each point
-  (:class:`LagStabilityMap`);
+  (:class:`LagStabilityMap`). Past the boundary the tuned equilibrium loses local stability: the kick grows
+  into an oscillation that throws the estimates far from ``theta*``, where the run may settle again (the
+  lesson's plant does) or diverge; a run is classed by where its estimates end (``held`` near ``theta*`` or
+  ``thrown``), not called "unstable";
 * :func:`saturated` -- where the actuator limit binds;
 * :func:`plot_stability_map`, :func:`plot_energy_budget`, :func:`plot_saturation` -- figures on axes the
   caller owns (no pyplot).
 
 None of this is part of the lesson's theorem: the fixes (projection, sigma- or e-modification, dead zones,
 anti-windup) are the subject of later chapters.
+
+Every size a caller can pass is bounded and refused up front, naming the parameter: at most
+:data:`MAX_MAP_LAGS` lags and :data:`MAX_MAP_POINTS` points per map, :data:`MAX_FREQUENCY_POINTS`
+frequencies per response, and a bisection whose ``rel_tol``, ``lo`` and ``hi`` keep it to at most
+:data:`MAX_BISECTION_STEPS` steps.
 """
 
 from __future__ import annotations
@@ -39,13 +47,24 @@ from ..core.validation import as_finite_vector, as_positive_scalar, short_repr
 
 __all__ = ["tuned_start", "set_point", "jacobian", "linear_modes", "linear_growth_rate", "input_to_sigma", "LagStabilityMap", "lag_stability_map",
            "gain_boundary", "saturated", "plot_stability_map", "plot_energy_budget", "plot_saturation", "DEPARTURE_TOLERANCE",
-           "GROWTH_TOLERANCE"]
+           "GROWTH_TOLERANCE", "MAX_MAP_LAGS", "MAX_MAP_POINTS", "MAX_FREQUENCY_POINTS", "MAX_BISECTION_STEPS"]
 
-#: A run counts as unstable when its estimates end farther from ``theta*`` than this fraction of ``||theta*||``.
+#: A run counts as thrown when its estimates end farther from ``theta*`` than this fraction of ``||theta*||``.
 DEPARTURE_TOLERANCE = 0.1
 #: The linearisation counts as unstable when its fastest growth rate exceeds this (1/s); the equilibria form a
 #: family (zero eigenvalues), so the rate of a stable point is zero up to rounding.
 GROWTH_TOLERANCE = 1e-6
+#: Most actuator lags in one :func:`lag_stability_map` (each is one batch and one bisection).
+MAX_MAP_LAGS = 50
+#: Most points (lags times Gamma scales) in one :func:`lag_stability_map` (each is a run and a linearisation).
+MAX_MAP_POINTS = 2000
+#: Most frequencies at which :func:`input_to_sigma` evaluates the response.
+MAX_FREQUENCY_POINTS = 100_000
+#: Most bisection steps of :func:`gain_boundary` (``rel_tol = 1e-9`` over ``[1e-2, 1e4]`` needs 34; the widest
+#: float64 bracket at the smallest ``rel_tol`` needs 51).
+MAX_BISECTION_STEPS = 100
+#: Smallest relative tolerance of :func:`gain_boundary`: closer, the bisection's midpoints repeat in float64.
+MIN_REL_TOL = 1e-12
 
 
 def _spec(spec, changes) -> LoopSpec:
@@ -162,6 +181,9 @@ def input_to_sigma(spec: LoopSpec | None = None, w=None, **changes) -> np.ndarra
     spec = _spec(spec, changes)
     loop = ClosedLoop(spec)
     w = as_finite_vector(np.atleast_1d(w if w is not None else np.logspace(-2, 3, 500)), "w")
+    if w.size > MAX_FREQUENCY_POINTS:
+        raise MRACInputError("w", f"holds {w.size:,} frequencies; at most {MAX_FREQUENCY_POINTS:,} are evaluated "
+                                  "in one call")
     n = spec.order
     b0 = np.zeros(n)
     b0[-1] = 1.0
@@ -188,18 +210,21 @@ class LagStabilityMap:
     gamma_scale : (G,) ndarray
         Factors multiplying ``spec.Gamma_matrix``.
     departure : (T, G) ndarray
-        ``||theta_hat(t_final) - theta*||``: how far the run threw the estimates from the tuned values.
+        ``||theta_hat(t_final) - theta*||``: how far the run threw the estimates from the tuned values (a run
+        thrown past the boundary may settle at its new estimate: the lesson's plant does).
     peak_e : (T, G) ndarray
         Largest ``|e_i|`` of each run.
+    final_error_norm : (T, G) ndarray
+        ``||e(t_final)||`` of each run (small for a run that settled, at ``theta*`` or at a new estimate).
     status : (T, G) ndarray of int
         The runs' status (0 finished, 1 diverged, 2 step too large for RK4: numbers not trusted).
     growth_rate : (T, G) ndarray
-        :func:`linear_growth_rate` at each point.
+        :func:`linear_growth_rate` at each point: positive where the tuned equilibrium is locally unstable.
     gain_boundary : (T,) ndarray
         Per ``tau_a``: the ``Gamma`` scale where the linearisation starts to grow (:func:`gain_boundary`,
         between grid points).
     tolerance : float
-        Departure beyond which a run counts as unstable (:data:`DEPARTURE_TOLERANCE` times ``||theta*||``
+        Departure beyond which a run counts as thrown (:data:`DEPARTURE_TOLERANCE` times ``||theta*||``
         unless given).
     """
 
@@ -208,6 +233,7 @@ class LagStabilityMap:
     gamma_scale: np.ndarray
     departure: np.ndarray
     peak_e: np.ndarray
+    final_error_norm: np.ndarray
     status: np.ndarray
     growth_rate: np.ndarray
     gain_boundary: np.ndarray
@@ -219,23 +245,23 @@ class LagStabilityMap:
         return (self.status == STATUS_SUCCESS) | (self.status == STATUS_DIVERGED)
 
     @property
-    def stable(self) -> np.ndarray:
-        """Trusted runs that finished with the estimates still near the tuned values."""
+    def held(self) -> np.ndarray:
+        """Trusted runs that finished with the estimates still near the tuned values (within ``tolerance``)."""
         return (self.status == STATUS_SUCCESS) & (self.departure < self.tolerance)
 
     @property
-    def unstable(self) -> np.ndarray:
-        """Trusted runs that diverged or threw the estimates beyond ``tolerance``."""
-        return self.trusted & ~self.stable
+    def thrown(self) -> np.ndarray:
+        """Trusted runs that diverged or threw the estimates beyond ``tolerance`` (where they may settle)."""
+        return self.trusted & ~self.held
 
     @property
     def linear_unstable(self) -> np.ndarray:
-        """Points where the linearisation has a growing mode."""
+        """Points where the linearisation has a growing mode: the tuned equilibrium is locally unstable."""
         return self.growth_rate > GROWTH_TOLERANCE
 
     def boundary(self) -> np.ndarray:
-        """Per ``tau_a``: the smallest ``Gamma`` scale whose run is unstable (``nan`` if none)."""
-        return self._first(self.unstable)
+        """Per ``tau_a``: the smallest ``Gamma`` scale whose run is thrown (``nan`` if none)."""
+        return self._first(self.thrown)
 
     def linear_boundary(self) -> np.ndarray:
         """Per ``tau_a``: the smallest ``Gamma`` scale where the linearisation grows (``nan`` if none)."""
@@ -256,21 +282,23 @@ def lag_stability_map(tau_a, gamma_scale, spec: LoopSpec | None = None, *, toler
     For every ``tau_a`` (one :func:`~mrac_lesson.simulate_batch` each, since the lag is a shared setting) and
     every factor ``g`` of ``gamma_scale``, the loop :func:`tuned_start` (the step command, the set point,
     ``theta_hat(0) = theta*``, the actuator at rest) runs with ``Gamma = g * spec.Gamma_matrix``. A stable
-    loop absorbs the actuator's kick and its estimates barely move; an unstable one turns the kick into a
-    growing oscillation that throws the estimates away from ``theta*`` (or diverges). The departure of the
+    loop absorbs the actuator's kick and its estimates barely move; past the boundary the tuned equilibrium
+    is locally unstable, and the kick grows into an oscillation that throws the estimates away from
+    ``theta*`` (the run may settle there, or diverge). The departure of the
     estimates is measured, and :func:`linear_growth_rate` gives the linearisation's verdict at each point.
 
     Parameters
     ----------
     tau_a : sequence of float
-        Actuator time constants (s), each positive.
+        Actuator time constants (s), each positive; at most :data:`MAX_MAP_LAGS`.
     gamma_scale : sequence of float
-        Positive factors of the base adaptation gain ``spec.Gamma_matrix``.
+        Positive factors of the base adaptation gain ``spec.Gamma_matrix``; the map holds at most
+        :data:`MAX_MAP_POINTS` points (lags times scales).
     spec : LoopSpec, optional
         Base settings (default the lesson's example); its command must be the step. ``changes`` are applied
         to it first (e.g. ``t_final=20``).
     tolerance : float, optional
-        Departure ``||theta_hat(t_final) - theta*||`` beyond which a run counts as unstable; default
+        Departure ``||theta_hat(t_final) - theta*||`` beyond which a run counts as thrown; default
         :data:`DEPARTURE_TOLERANCE` times ``||theta*||`` (a tenth of the tuned values' size).
     progress : bool or callable
         Passed to :func:`~mrac_lesson.simulate_batch`.
@@ -284,6 +312,12 @@ def lag_stability_map(tau_a, gamma_scale, spec: LoopSpec | None = None, *, toler
     for name, values in (("tau_a", taus), ("gamma_scale", scales)):
         if np.any(values <= 0):
             raise MRACInputError(name, f"must be positive, got {short_repr(values)}")
+    if taus.size > MAX_MAP_LAGS:
+        raise MRACInputError("tau_a", f"holds {taus.size:,} lags; a map has at most {MAX_MAP_LAGS}")
+    if taus.size * scales.size > MAX_MAP_POINTS:
+        raise MRACInputError("gamma_scale", f"the map of {taus.size} lags x {scales.size:,} Gamma scales would "
+                                            f"need {taus.size * scales.size:,} runs and linearisations; at most "
+                                            f"{MAX_MAP_POINTS:,} (use fewer scales)")
     base = tuned_start(_spec(spec, changes))
     if tolerance is None:
         tolerance = DEPARTURE_TOLERANCE * float(np.linalg.norm(ClosedLoop(base).theta_star))
@@ -291,7 +325,7 @@ def lag_stability_map(tau_a, gamma_scale, spec: LoopSpec | None = None, *, toler
     Gamma0 = base.Gamma_matrix
     gammas = [g * Gamma0 for g in scales]
     shape = (taus.size, scales.size)
-    departure, peak_e, growth = np.empty(shape), np.empty(shape), np.empty(shape)
+    departure, peak_e, final_e, growth = np.empty(shape), np.empty(shape), np.empty(shape), np.empty(shape)
     status = np.empty(shape, dtype=int)
     specs = []
     for i, tau in enumerate(taus):
@@ -301,33 +335,60 @@ def lag_stability_map(tau_a, gamma_scale, spec: LoopSpec | None = None, *, toler
         theta_star = sweep.theta_star
         departure[i] = np.linalg.norm(sweep.final_theta - theta_star, axis=1)
         peak_e[i] = sweep.peak_e
+        final_e[i] = sweep.final_error_norm
         status[i] = sweep.status
         for j, g in enumerate(scales):
             growth[i, j] = linear_growth_rate(spec_i.replace(Gamma=gammas[j]))
     boundary = np.array([gain_boundary(tau, base) for tau in taus])
     return LagStabilityMap(spec=specs[0], tau_a=taus, gamma_scale=scales, departure=departure, peak_e=peak_e,
-                           status=status, growth_rate=growth, gain_boundary=boundary, tolerance=tolerance)
+                           final_error_norm=final_e, status=status, growth_rate=growth, gain_boundary=boundary, tolerance=tolerance)
 
 
 def gain_boundary(tau_a: float, spec: LoopSpec | None = None, *, lo: float = 1e-2, hi: float = 1e4,
                   rel_tol: float = 1e-3, **changes) -> float:
-    """The ``Gamma`` scale at which the tuned loop with actuator lag ``tau_a`` starts to grow, by bisection of
-    :func:`linear_growth_rate` (``12_beyond_the_theorem``).
+    """The ``Gamma`` scale at which the tuned equilibrium with actuator lag ``tau_a`` loses local stability, by
+    bisection of :func:`linear_growth_rate` (``12_beyond_the_theorem``).
 
-    Returns ``nan`` if the loop is already unstable at ``lo`` or still stable at ``hi``.
+    Parameters
+    ----------
+    tau_a : float
+        Actuator time constant (s), positive.
+    spec : LoopSpec, optional
+        Base settings (default the lesson's example; its command must be the step).
+    lo, hi : float
+        The bracket of Gamma scales searched, ``0 < lo < hi``.
+    rel_tol : float
+        Relative width of the final bracket, in ``[1e-12, 1)``; the bisection takes at most
+        :data:`MAX_BISECTION_STEPS` steps (a bracket and tolerance that would need more are refused).
+
+    Returns ``nan`` if the equilibrium is already unstable at ``lo`` or still stable at ``hi``.
     """
     tau = as_positive_scalar(tau_a, "tau_a")
+    lo, hi = as_positive_scalar(lo, "lo"), as_positive_scalar(hi, "hi")
+    if not hi > lo:
+        raise MRACInputError("hi", f"must be larger than lo = {lo:g}, got {hi:g}")
+    rel_tol = as_positive_scalar(rel_tol, "rel_tol")
+    if not MIN_REL_TOL <= rel_tol < 1.0:
+        raise MRACInputError("rel_tol", f"must be between {MIN_REL_TOL:g} and 1 (a relative width), got {rel_tol:g}")
+    span = np.log(hi) - np.log(lo)                    # in logs: hi / lo may overflow float64
+    steps = int(np.ceil(np.log2(span / np.log1p(rel_tol)))) if span > np.log1p(rel_tol) else 0
+    if steps > MAX_BISECTION_STEPS:
+        raise MRACInputError("rel_tol", f"from [{lo:g}, {hi:g}] to a relative width of {rel_tol:g} would take "
+                                        f"{steps} bisection steps; at most {MAX_BISECTION_STEPS}")
     base = _spec(spec, changes).replace(tau_a=tau)
     Gamma0 = base.Gamma_matrix
 
     def grows(g):
         return linear_growth_rate(base.replace(Gamma=g * Gamma0)) > GROWTH_TOLERANCE
 
-    lo, hi = as_positive_scalar(lo, "lo"), as_positive_scalar(hi, "hi")
     if grows(lo) or not grows(hi):
         return float("nan")
-    while hi / lo > 1.0 + rel_tol:
+    for _ in range(steps + 2):                        # + 2: rounding of the bracket's ratio
+        if hi / lo <= 1.0 + rel_tol:
+            break
         mid = np.sqrt(lo * hi)
+        if not lo < mid < hi:                         # float64 cannot split the bracket any further
+            break
         lo, hi = (lo, mid) if grows(mid) else (mid, hi)
     return float(np.sqrt(lo * hi))
 
@@ -356,13 +417,14 @@ def plot_stability_map(ax, smap: LagStabilityMap, legend="below"):
                          cmap="viridis")
     G, T = np.meshgrid(g, tau)
     markers = []
-    for mask, style, label in ((smap.stable, dict(marker="o", facecolors="w", edgecolors="k", linewidths=0.6),
-                                "run stable"),
-                               (smap.unstable, dict(marker="x", color="C3"), "run unstable"),
+    for mask, style, label in ((smap.held, dict(marker="o", facecolors="w", edgecolors="k", linewidths=0.8),
+                                r"run stays near $\theta^*$"),
+                               (smap.thrown, dict(marker="x", color="C3", linewidths=1.6),
+                                r"run thrown far from $\theta^*$"),
                                (~smap.trusted, dict(marker="s", color="0.6"), "step too large (not trusted)")):
         if mask.any():
-            markers.append(ax.scatter(G[mask], T[mask], s=28, label=label, **style))
-    (line,) = ax.plot(smap.gain_boundary, tau, "w--", lw=2, label="linearisation: boundary",
+            markers.append(ax.scatter(G[mask], T[mask], s=40, label=label, **style))
+    (line,) = ax.plot(smap.gain_boundary, tau, "w--", lw=2, label="tuned point loses local stability",
                       path_effects=[patheffects.withStroke(linewidth=3.5, foreground="k")])
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -370,11 +432,20 @@ def plot_stability_map(ax, smap: LagStabilityMap, legend="below"):
         if values.size > 1:
             half = np.sqrt(values[1] / values[0]), np.sqrt(values[-1] / values[-2])
             setter(values[0] / half[0], values[-1] * half[1])
-    ax.set_xlabel(r"$\Gamma$ scale (factor of diag(8, 8, 5))")
-    ax.set_ylabel(r"actuator lag $\tau_a$ (s)")
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter, NullLocator
+
+    for axis, values in ((ax.xaxis, g), (ax.yaxis, tau)):            # plain numbers at the grid's own values
+        ticks = [v for v in values if np.isclose(np.log2(v), np.round(np.log2(v)))] if axis is ax.xaxis else values
+        axis.set_major_locator(FixedLocator(list(ticks) if len(ticks) >= 2 else list(values)))
+        axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+        axis.set_minor_locator(NullLocator())
+        axis.set_minor_formatter(NullFormatter())
+    ax.grid(False)                                                  # grid lines would cross the cells
+    ax.set_xlabel(r"$\Gamma$ scale (factor of diag(8, 8, 5), log scale)")
+    ax.set_ylabel(r"actuator lag $\tau_a$ (s, log scale)")
     ax.set_title(r"Tuned loop kicked by the actuator: $\|\hat\theta(t_f)-\theta^*\|$")
     if legend == "below":
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4, fontsize="small")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
     elif legend:
         ax.legend(loc=legend, fontsize="small", framealpha=0.85)
     return mesh, markers, line
