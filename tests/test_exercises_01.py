@@ -15,7 +15,8 @@ NAMES = ["kp_rho_factored", "classify_gain_sets", "all_pole_realization", "step_
 
 RIGHT = {
     "kp_rho_factored": [(-3.0, 2), [-3, 2], np.array([-3.0, 2.0]), (-3.0 + 1e-9, 2),
-                        np.array([[-3.0], [2.0]]), np.array([[-3.0, 2.0]]), [[-3.0], [2]]],   # a column, a row
+                        np.array([[-3.0], [2.0]]), np.array([[-3.0, 2.0]]), [[-3.0], [2]],    # a column, a row
+                        (-3.0, "2"), ("-3", " 2 ")],                                             # numbers as text
     "classify_gain_sets": [["B+", "B-", "neither", "neither", "B+"],
                            ("b+", " B- ", "none", "not sign-definite", "+"),
                            [1, -1, 0, 0, 1],
@@ -23,7 +24,8 @@ RIGHT = {
                            np.array(["B+", "B-", "neither", "neither", "B+"]).reshape(5, 1)],
     "all_pole_realization": [((4.0, 5.0, 3.0), -2.0), (np.array([4, 5, 3]), -2), ([4.0, 5.0, 3.0], np.float64(-2.0)),
                              (np.array([[4.0], [5.0], [3.0]]), -2.0), (np.array([[4.0, 5.0, 3.0]]), [-2.0])],
-    "step_initial_direction": [(-1, 1, 1), ("down", 1, "up"), (-1.0, 1.0, +1.0), np.array([[-1], [1], [1]])],
+    "step_initial_direction": [(-1, 1, 1), ("down", 1, "up"), (-1.0, 1.0, +1.0), np.array([[-1], [1], [1]]),
+                               ("down", "1", "up"), ("-1", "1", "+1")],
     "stable_plant_signs_differ": [
         ([-1.0, 2.0], [1.0, 3.0, 2.0]),                    # the notebook's example
         ([-1.0, 3.0], [1.0, 2.0, 1.0]),                    # (-s + 3)/(s + 1)^2
@@ -58,6 +60,7 @@ WRONG = [
     ("all_pole_realization", ((4.0, 5.0), -2.0), "3 entries"),
     ("all_pole_realization", ((1.0, 3.0, 5.0, 4.0), -2.0), "leave out the leading 1"),
     ("all_pole_realization", ((4.0, 5.0, 3.0, 1.0), -2.0), "leave out the leading 1"),
+    ("all_pole_realization", ([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-4.0, -5.0, -3.0]], -2.0), "A_p itself"),
     ("step_initial_direction", (1, 1, 1), "not the DC gain"),
     ("step_initial_direction", (-1, 3, 1), "plant's order"),
     ("step_initial_direction", (-1, 1, -1), "settles at G(0)"),
@@ -160,3 +163,21 @@ def test_the_hint_does_not_give_the_answer_away():
         except Exception:
             continue
         assert not ml.exercises.check(exercise.name, value).correct, f"{exercise.name}: the hint's example is right"
+
+
+def test_an_unreadable_a_is_asked_for_in_its_own_order():
+    # a is constant term first (a_1 multiplies x_1); the message must not say "highest power first", which is
+    # the order of num and den
+    message = ml.exercises.check("all_pole_realization", ([[4.0, 5.0], [3.0, 1.0]], -2.0)).message
+    assert "constant term first" in message and "highest power first" not in message, message
+    message = ml.exercises.check("stable_plant_signs_differ", ([[1.0, 2.0], [3.0, 4.0]], [1.0, 1.0])).message
+    assert "highest power first" in message, message
+
+
+def test_a_number_written_as_text_is_read_but_words_are_not():
+    assert ml.exercises.check("kp_rho_factored", ("-3", "2")).correct
+    for answer in (("minus three", 2), (-3.0, "two")):
+        verdict = ml.exercises.check("kp_rho_factored", answer)
+        assert verdict.correct is False and "must be a number" in verdict.message, verdict.message
+    verdict = ml.exercises.check("step_initial_direction", ("sideways", 1, "up"))
+    assert verdict.correct is False and "+1 (up) or -1 (down)" in verdict.message, verdict.message

@@ -130,10 +130,11 @@ class SignDefiniteSet:
         if lo > hi:
             raise MRACInputError("b_lo", f"must not exceed b_hi, got [{lo:g}, {hi:g}]")
         if lo <= 0.0 <= hi:
+            why = ("b_p = 0, a gain with no direction, is admissible" if lo == 0.0 or hi == 0.0 else
+                   "gains of both signs are admissible, so the sign of b_p is unknown")
             raise MRACInputError(
                 "b_hi" if hi == 0.0 < -lo else "b_lo",
-                f"the admissible set [{lo:g}, {hi:g}] contains 0: the sign of b_p is unknown, "
-                "which is not the sign-definite case",
+                f"the admissible set [{lo:g}, {hi:g}] contains 0: {why}, which is not the sign-definite case",
             )
         object.__setattr__(self, "b_lo", lo)
         object.__setattr__(self, "b_hi", hi)

@@ -16,8 +16,9 @@ Five exercises, from recall to transfer:
 Every expected value is computed by the package (:func:`~mrac_lesson.systems.high_frequency_gain`,
 :func:`~mrac_lesson.systems.relative_degree`, :func:`~mrac_lesson.systems.canonical_realization`,
 :class:`~mrac_lesson.systems.SignDefiniteSet`, :func:`~mrac_lesson.design.is_hurwitz`), never typed in.
-Polynomials are numpy-style coefficient lists, highest power first; a column (or a one-row matrix) where a
-list is meant is read as the list. Each exercise's worked solution is a function of this module
+Polynomials are numpy-style coefficient lists, highest power first (``a`` of a realization is constant term
+first, as ``a_p``); a column (or a one-row matrix) where a list is meant is read as the list, and a number
+written as text (``"2"``) as the number. Each exercise's worked solution is a function of this module
 (``solve_<name>``), shown only on request by ``ml.exercises.solution(name)``.
 """
 
@@ -43,8 +44,16 @@ def _close(x, y) -> bool:
 
 
 def _number(value, what: str) -> float:
-    """One finite real number, or a ValueError saying what ``what`` should be."""
-    if isinstance(value, (str, bytes)) or value is None or isinstance(value, (bool, np.bool_)):
+    """One finite real number, or a ValueError saying what ``what`` should be.
+
+    A number written as text (``"2"``, ``" -3.0 "``) is read as the number: the slip is in the quotes, not the idea.
+    """
+    if isinstance(value, str):
+        try:
+            value = float(value.strip())
+        except ValueError:
+            raise ValueError(f"{what} must be a number, got {short_repr(value)}") from None
+    if isinstance(value, bytes) or value is None or isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{what} must be a number, got {short_repr(value)}")
     try:
         array = np.asarray(value)
@@ -90,8 +99,9 @@ def _pair(answer, names: str):
     return _items(answer, 2, f"the pair {names}")
 
 
-def _poly(value, what: str) -> np.ndarray:
-    """A coefficient list (highest power first) of finite reals; a column or a one-row matrix is read as the list."""
+def _poly(value, what: str, order: str = "highest power first") -> np.ndarray:
+    """A coefficient list of finite reals, in ``order`` (as the message says); a column or a one-row matrix is read
+    as the list."""
     if isinstance(value, (str, bytes)) or value is None:
         raise ValueError(f"{what} must be a list of coefficients such as [1.0, 3.0, 2.0], got {short_repr(value)}")
     try:
@@ -102,8 +112,7 @@ def _poly(value, what: str) -> np.ndarray:
     if array.ndim == 2 and 1 in array.shape:
         array = array.ravel()  # a column (or a one-row matrix) of coefficients is the same list
     if array.ndim != 1 or not np.all(np.isfinite(array)):
-        raise ValueError(f"{what} must be a flat list of finite coefficients, highest power first; "
-                         f"got {short_repr(value)}")
+        raise ValueError(f"{what} must be a flat list of finite coefficients, {order}; got {short_repr(value)}")
     return array
 
 
@@ -289,14 +298,25 @@ ALL_POLE_TEXT = "G(s) = -4 / (2 s^3 + 6 s^2 + 10 s + 8)"
 
 def _check_all_pole(answer):
     a_given, b_given = _pair(answer, "(a, b)")
-    a_given = _poly(a_given, "a")
-    b_given = _number(b_given, "b")
     a, b = canonical_realization(ALL_POLE_NUM, ALL_POLE_DEN)
     d0 = ALL_POLE_DEN[0]
     n = a.size
     parts = []
+    try:
+        a_shape = np.shape(np.asarray(a_given, dtype=float))
+    except (TypeError, ValueError):
+        a_shape = None
+    if a_shape == (n, n):
+        parts.append(f"your a is a {n} x {n} matrix, A_p itself; a is the {n} numbers (a_1, ..., a_{n}) whose "
+                     "negatives form its last row")
+        a_given = None
+    else:
+        a_given = _poly(a_given, "a", "constant term first (a_1 multiplies x_1)")
+    b_given = _number(b_given, "b")
     monic = np.concatenate(([1.0], a[::-1]))  # s^n + a_n s^(n-1) + ... + a_1, highest power first
-    if a_given.size == n + 1 and (np.allclose(a_given, monic, rtol=RTOL, atol=RTOL)
+    if a_given is None:
+        pass
+    elif a_given.size == n + 1 and (np.allclose(a_given, monic, rtol=RTOL, atol=RTOL)
                                   or np.allclose(a_given, monic[::-1], rtol=RTOL, atol=RTOL)):
         parts.append(f"leave out the leading 1 of s^{n}: a holds the {n} other coefficients of the monic "
                      "denominator, constant term first (a_1 multiplies x_1)")
@@ -370,8 +390,11 @@ def _direction(value, what: str) -> float:
             return 1.0
         if word in ("down", "-", "-1", "negative"):
             return -1.0
-        raise ValueError(f"{what} must be +1 (up) or -1 (down), got {value!r}")
-    number = _number(value, what)
+        try:
+            float(word)
+        except ValueError:
+            raise ValueError(f"{what} must be +1 (up) or -1 (down), got {value!r}") from None
+    number = _number(value, what)  # a number, or one written as text
     if number not in (1.0, -1.0):
         raise ValueError(f"{what} must be +1 (up) or -1 (down), got {number:g}")
     return number
