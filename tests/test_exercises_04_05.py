@@ -16,7 +16,7 @@ LEVELS = ["recall", "apply", "analyse", "transfer"]
 
 #: A right answer to each exercise, worked the way a student would (not read back from the checker).
 RIGHT = {
-    "wrong_sign_coefficient": -3.0 - abs(-3.0) * (+1.0),
+    "wrong_sign_coefficient": [b_p - abs(b_p) * s_hat for b_p, s_hat in ((2, 1), (2, -1), (-2, 1), (-2, -1))],
     "v_dot_sign": +1,
     "mirror_symmetry": lambda theta_hat: -theta_hat,
     "blow_up_time": 1.436 / np.sqrt(4),
@@ -41,14 +41,23 @@ def test_right_answer_accepted(name):
 
 
 def test_coefficient_messages():
-    assert "RIGHT sign" in check("wrong_sign_coefficient", 0).message
-    assert "|b_p| where the sign belongs" in check("wrong_sign_coefficient", 6).message
-    assert "True/False" in check("wrong_sign_coefficient", True).message
+    assert "where the signed b_p belongs" in check("wrong_sign_coefficient", (0, 4, 4, 0)).message
+    assert "only the right sign cancels" in check("wrong_sign_coefficient", (0, 0, 0, 0)).message.lower()
+    assert "minus sign" in check("wrong_sign_coefficient", (4, 0, 0, -4)).message
+    assert "(-2, -1) is not right" in check("wrong_sign_coefficient", (0, 4, -4, 1)).message
+    assert check("wrong_sign_coefficient", [[0], [4], [-4], [0]]).correct, "a column is read as the four numbers"
+    assert "4 numbers" in check("wrong_sign_coefficient", -6).message, "the one-case answer of 06 is told the form"
+    assert "not the text" in check("wrong_sign_coefficient", "0, 4, -4, 0").message
+    for answer in (True, (0, 4, -4, 0), (0, 4, 4, 0)):
+        assert "s_b" not in check("wrong_sign_coefficient", answer).message, "the implemented sign is s_hat, not s_b"
 
 
 def test_coefficient_is_computed_from_a_simulation():
     from mrac_lesson.exercises.ex04_wrong_sign import mixed_coefficient
 
+    from mrac_lesson.exercises.ex04_wrong_sign import coefficient_cases
+
+    assert np.allclose(coefficient_cases(), [0, 4, -4, 0], atol=1e-9)
     assert mixed_coefficient(-3.0, 1.0) == pytest.approx(-6.0, rel=1e-9)
     assert mixed_coefficient(2.0, -1.0) == pytest.approx(4.0, rel=1e-9)
     assert mixed_coefficient(2.0, 1.0) == pytest.approx(0.0, abs=1e-12)
@@ -73,6 +82,7 @@ def test_mirror_accepts_a_row_function_and_final_numbers():
     assert not check("mirror_symmetry", [-0.11, 0.48, -0.39]).correct, "2 decimals are too coarse"
     assert "returned None" in check("mirror_symmetry", lambda th: None).message
     assert "unchanged" in check("mirror_symmetry", lambda th: th).message
+    assert "lesson's own" in check("mirror_symmetry", [0.11074689, -0.47507955, 0.38924899]).message
 
 
 def test_mirror_premise_holds():
@@ -86,6 +96,7 @@ def test_mirror_premise_holds():
 def test_blow_up_messages():
     assert "1/Gamma" in check("blow_up_time", 1.436 / 4).message
     assert "not earlier" in check("blow_up_time", 1.436).message
+    assert "lesson" not in check("blow_up_time", 1.436).message, "the lesson states no escape time"
     assert not check("blow_up_time", -1).correct
     slip = check("blow_up_time", 760)
     assert not slip.correct and "milliseconds" in slip.message and "0.76 s" in slip.message, slip.message
@@ -109,6 +120,7 @@ def test_csv_messages():
     assert "columns e1, e2, theta_x1" in check("csv_final_estimate", shifted).message
     assert check("csv_final_estimate", np.round(res.final_theta, 4)).correct, "4 decimals are enough (atol 5e-5)"
     assert "fields 7, 8, 9" in check("csv_final_estimate", [1.0, 2.0, 3.0]).message
+    assert "too coarse" in check("csv_final_estimate", np.round(res.final_theta, 2)).message
 
 
 def test_steady_sum_messages():

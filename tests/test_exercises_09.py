@@ -42,6 +42,7 @@ def test_other_spellings_of_right_answers_are_accepted():
     assert check("wrong_sign_factor", "2*b_p").correct
     assert check("wrong_sign_factor", sp.Symbol("b_p") + sp.Symbol("b_p")).correct
     assert check("miswired_junction_sign", -1.0).correct
+    assert check("miswired_junction_sign", "-1").correct, "a sign written as text is read"
     assert check("environment_tolerances", {"plain script": 1e-13, "adaptive solver": 1e-7, "block diagram": 1e-5,
                                             "symbolic": 1e-6, "compiled": 0}).correct
 
@@ -64,6 +65,7 @@ def test_the_mistakes_are_named():
     assert "truncation" in check("environment_tolerances", {k: 1e-12 for k in RIGHT["environment_tolerances"]}).message
     assert "too loose" in check("environment_tolerances", {k: 1e-6 for k in RIGHT["environment_tolerances"]}).message
     assert "blows up" in check("miswired_junction_sign", 1).message
+    assert "s_b" not in check("miswired_junction_sign", 1).message, "the implemented sign is s_hat, not s_b"
     assert "only" in check("wrong_sign_factor", "2*b_p*s_hat").message
 
 
@@ -90,7 +92,9 @@ def test_step_limit_uses_status_and_h_rho():
     lesson_limit = lesson.dt * 0.5 / lesson.h_rho
     assert 3 < lesson_limit / limit < 6, "ten times Gamma shrinks the limit only four- to fivefold (the solution says)"
     assert "room to spare" in check("rk4_step_limit", 0.002).message
-    assert "past the limit" in check("rk4_step_limit", 0.12).message
+    assert "lesson's Gamma = diag(8, 8, 5)" in check("rk4_step_limit", 0.12).message, "the lesson-Gamma limit is named"
+    assert "divided by ten" in check("rk4_step_limit", 0.0122).message, "the 1/Gamma scaling is named"
+    assert "past the limit" in check("rk4_step_limit", 0.05).message
     assert "positive" in check("rk4_step_limit", 0).message
     slip = check("rk4_step_limit", 27)
     assert not slip.correct and "milliseconds" in slip.message and "0.027 s" in slip.message, slip.message

@@ -287,7 +287,8 @@ def answer_vector(answer, n: int, what: str, names: str = "theta_x1, theta_x2, t
     if answer is None:
         return None, f"the answer is None: give {what} as {n} numbers (a function that forgot to return?)"
     if isinstance(answer, (str, bytes, dict)):
-        return None, f"give {what} as {n} numbers, e.g. [0.1, -0.2, 0.3], not {type(answer).__name__}"
+        example = ", ".join(f"{(-1) ** i * 0.1 * (i + 1):.1f}" for i in range(n))
+        return None, f"give {what} as {n} numbers, e.g. [{example}], not {type(answer).__name__}"
     try:
         value = _floats(answer).ravel()
     except ValueError:

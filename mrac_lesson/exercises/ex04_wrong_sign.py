@@ -1,5 +1,5 @@
 """Exercises of ``04_wrong_sign``: the uncancelled mixed term, the sign of ``V_dot``, the mirror symmetry
-``(b_p, s_b) -> (-b_p, -s_b)`` and the blow-up time for a larger ``Gamma``.
+``(b_p, s_hat) -> (-b_p, -s_hat)`` and the blow-up time for a larger ``Gamma``.
 
 Every checker compares with numbers the package computes (a simulation, or the
 diagnostics of :mod:`mrac_lesson.diagnostics` at a state), never with a
@@ -24,8 +24,8 @@ _as_vector = answer_vector
 NOTEBOOK = "04_wrong_sign"
 
 # -- settings the prompts name (the checkers recompute everything from them) ------------------------------------
-COEFFICIENT_B_P = -3.0          # plant gain of the "coefficient" exercise
-COEFFICIENT_SIGN_B = +1.0       # the (wrong) implemented sign
+#: The four (b_p, s_hat) cases of the "coefficient" exercise, in the order the answer lists them.
+COEFFICIENT_CASES = ((2.0, +1.0), (2.0, -1.0), (-2.0, +1.0), (-2.0, -1.0))
 V_DOT_STATE = {"x": (1.2, 0.0), "x_m": (1.0, 0.0), "theta_tilde": (0.5, 0.0, 0.5), "r": 1.0}
 BLOW_UP_GAMMA = (32.0, 32.0, 20.0)   # four times the lesson's diag(8, 8, 5)
 BLOW_UP_TOLERANCE = 0.10             # relative
@@ -46,9 +46,9 @@ def in_milliseconds(value: float, right: float, rtol: float) -> bool:
     return abs(value / MILLISECONDS - right) <= rtol * right
 
 
-# -- 1. recall: the coefficient of the mixed term --------------------------------------------------------------
+# -- 1. recall: the coefficient of the mixed term, in all four cases --------------------------------------------
 @lru_cache(maxsize=None)
-def mixed_coefficient(b_p=COEFFICIENT_B_P, sign_b=COEFFICIENT_SIGN_B) -> float:
+def mixed_coefficient(b_p=2.0, sign_b=-1.0) -> float:
     """The mixed term divided by ``sigma_e theta_tilde' omega`` along a short simulated run (package numbers)."""
     res = _ml().simulate(b_p=b_p, sign_b=sign_b, t_final=0.5)
     omega = np.column_stack([res.x, res.r])
@@ -57,40 +57,59 @@ def mixed_coefficient(b_p=COEFFICIENT_B_P, sign_b=COEFFICIENT_SIGN_B) -> float:
     return float(res.mixed_term[k] / base[k])
 
 
+def coefficient_cases() -> np.ndarray:
+    """The bracket ``b_p - |b_p| s_hat`` of each of :data:`COEFFICIENT_CASES`, measured along simulated runs."""
+    return np.array([mixed_coefficient(b_p, s_hat) for b_p, s_hat in COEFFICIENT_CASES])
+
+
+_CASE_NAMES = ", ".join(f"({b_p:g}, {s_hat:+g})" for b_p, s_hat in COEFFICIENT_CASES)
+
+
 def _check_coefficient(answer):
-    value, problem = _as_number(answer, "the coefficient")
+    if isinstance(answer, (str, bytes)):
+        return False, f"give the four brackets as numbers, e.g. (1, 2, 3, 4), not the text {answer!r}"
+    given, problem = _as_vector(answer, len(COEFFICIENT_CASES), "the four brackets", names=_CASE_NAMES)
     if problem:
         return False, problem
-    right = mixed_coefficient()
-    b_p, s_b = COEFFICIENT_B_P, COEFFICIENT_SIGN_B
-    if np.isclose(value, right, rtol=1e-6, atol=1e-9):
-        return True, (f"the bracket b_p - |b_p| s_b = {b_p:g} - {abs(b_p):g}·({s_b:+g}) = {right:g} = 2 b_p: the two "
-                      "mixed terms add up instead of cancelling.")
-    if np.isclose(value, 0.0, atol=1e-9):
-        return False, ("0 is the coefficient with the RIGHT sign (s_b = sgn b_p = -1). Here s_b = +1 is wrong, so "
-                       "the term from the law does not cancel the one from the error dynamics.")
-    if np.isclose(value, -right, rtol=1e-6):
-        return False, ("the size is right, the sign is not: you used |b_p| where the sign belongs. With b_p < 0 "
-                       "the bracket b_p - |b_p|·(+1) = 2 b_p is negative.")
-    if np.isclose(value, b_p, rtol=1e-6) or np.isclose(value, abs(b_p), rtol=1e-6):
-        return False, ("that is b_p (or |b_p|) alone; the bracket has two terms: b_p from the error dynamics and "
-                       "-|b_p| s_b from the adaptive law. Substitute both.")
-    return False, (f"that is not the coefficient. Substitute b_p = {b_p:g}, |b_p| = {abs(b_p):g} and s_b = {s_b:+g} "
-                   "into b_p - |b_p| s_b.")
+    right = coefficient_cases()
+    gains = np.array([b_p for b_p, _ in COEFFICIENT_CASES])
+    signs = np.array([s_hat for _, s_hat in COEFFICIENT_CASES])
+    if np.allclose(given, right, atol=1e-6):
+        return True, ("(0, 4, -4, 0): the right sign (s_hat = sgn b_p) cancels the mixed term whatever the sign of "
+                      "b_p; the wrong one leaves 2 b_p, positive for b_p = 2 and negative for b_p = -2.")
+    if np.allclose(given, np.abs(right), atol=1e-6):
+        return False, ("the case (-2, +1) has the wrong sign: there b_p - |b_p| s_hat = -2 - 2 = -4. A wrong sign "
+                       "leaves 2 b_p, not 2 |b_p|: you wrote |b_p| where the signed b_p belongs.")
+    if np.allclose(given, -right, atol=1e-6):
+        return False, ("each wrong-sign case has its sign flipped: b_p - |b_p| s_hat with b_p = 2, s_hat = -1 is "
+                       "2 + 2 = +4, not -4.")
+    if np.allclose(given, gains + np.abs(gains) * signs, atol=1e-6):
+        return False, ("you added the law's term; it enters V_dot with a minus sign, -|b_p| s_hat, so the bracket "
+                       "is b_p - |b_p| s_hat (0 when s_hat = sgn b_p).")
+    if np.allclose(given, 0.0, atol=1e-6):
+        return False, ("only the right sign cancels: in the cases (2, -1) and (-2, +1) the two mixed terms add up "
+                       "instead of cancelling.")
+    if np.allclose(given, gains, atol=1e-6):
+        return False, ("that is b_p alone; the bracket has two terms: b_p from the error dynamics and -|b_p| s_hat "
+                       "from the adaptive law. Substitute both.")
+    wrong = [f"({b_p:g}, {s_hat:+g})" for (b_p, s_hat), ok in zip(COEFFICIENT_CASES, np.isclose(given, right, atol=1e-6))
+             if not ok]
+    return False, (f"the case{'s' if len(wrong) > 1 else ''} {', '.join(wrong)} {'are' if len(wrong) > 1 else 'is'} "
+                   "not right. Substitute b_p, |b_p| = 2 and s_hat into b_p - |b_p| s_hat, case by case.")
 
 
 def solve_wrong_sign_coefficient():
-    b_p, s_hat = -3.0, +1.0           # the plant's gain, and the sign implemented in the law (wrong here)
-    return b_p - abs(b_p) * s_hat     # the bracket of V_dot: -3 - 3 = -6 = 2 b_p
+    cases = [(2, +1), (2, -1), (-2, +1), (-2, -1)]      # (b_p, s_hat): the plant's gain, the sign the law implements
+    return [b_p - abs(b_p) * s_hat for b_p, s_hat in cases]   # the bracket of V_dot: 0, 4, -4, 0
 
 
 register(Exercise(
     name="wrong_sign_coefficient", notebook=NOTEBOOK, level="recall",
-    prompt=(f"A plant has b_p = {COEFFICIENT_B_P:g} but the law is implemented with s_b = {COEFFICIENT_SIGN_B:+g}. "
-            "Give the number that multiplies sigma_e theta_tilde' omega in V_dot, i.e. b_p - |b_p| s_b."),
+    prompt=("Give the bracket b_p - |b_p| s_hat that multiplies sigma_e theta_tilde' omega in V_dot, for "
+            f"(b_p, s_hat) = {_CASE_NAMES}, in that order (s_hat: the sign implemented in the law)."),
     checker=_check_coefficient,
-    wrong_answers=(0.0, 6.0, -3.0),
-    hint="one number, e.g. answer = 4.0",
+    wrong_answers=((0.0, 4.0, 4.0, 0.0), (0.0, 0.0, 0.0, 0.0), (4.0, 0.0, 0.0, -4.0), (0.0, -4.0, 4.0, 0.0)),
+    hint="four numbers, e.g. answer = (1, 2, 3, 4)",
     solution=solve_wrong_sign_coefficient,
 ))
 
@@ -98,7 +117,7 @@ register(Exercise(
 # -- 2. apply: the sign of V_dot at a state --------------------------------------------------------------------
 @lru_cache(maxsize=None)
 def v_dot_at_state() -> tuple[float, float, float]:
-    """``(V_dot, dissipation, mixed)`` at :data:`V_DOT_STATE` for the lesson's loop with ``s_b = -1``."""
+    """``(V_dot, dissipation, mixed)`` at :data:`V_DOT_STATE` for the lesson's loop with the wrong sign ``s_hat = -1``."""
     from ..core.diagnostics import compute_diagnostics
 
     loop = _ml().ClosedLoop.from_spec(sign_b=-1.0)
@@ -127,7 +146,7 @@ def _check_v_dot_sign(answer):
         given_value = value not in (1.0, -1.0, 0.0)
     if np.sign(value) != np.sign(v_dot):
         if np.sign(value) == 0:
-            return False, ("the mixed term does not vanish here: with s_b = -1 on b_p = 2 its coefficient is 2 b_p "
+            return False, ("the mixed term does not vanish here: with s_hat = -1 on b_p = 2 its coefficient is 2 b_p "
                            "= 4, and sigma_e theta_tilde' omega is not zero at this state.")
         if given_value and np.isclose(value, dissipation, rtol=1e-3):
             return False, (f"{value:g} is only the dissipation -1/2 e'Qe; with the wrong sign the mixed term "
@@ -155,7 +174,7 @@ def solve_v_dot_sign():
 
 register(Exercise(
     name="v_dot_sign", notebook=NOTEBOOK, level="apply",
-    prompt=("Lesson's loop (b_p = 2, Q = I, P from notebook 3) with the wrong sign s_b = -1, at the state "
+    prompt=("Lesson's loop (b_p = 2, Q = I, P from notebook 3) with the wrong sign s_hat = -1, at the state "
             "x = (1.2, 0), x_m = (1, 0), theta_hat = theta* + (0.5, 0, 0.5), r = 1. Is V_dot positive (+1) or "
             "negative (-1)? (Its value is accepted too.)"),
     checker=_check_v_dot_sign,
@@ -165,10 +184,10 @@ register(Exercise(
 ))
 
 
-# -- 3. analyse: the mirror symmetry (b_p, s_b) -> (-b_p, -s_b) ------------------------------------------------
+# -- 3. analyse: the mirror symmetry (b_p, s_hat) -> (-b_p, -s_hat) --------------------------------------------
 @lru_cache(maxsize=None)
 def mirror_runs():
-    """The lesson's run and the run with ``b_p`` and ``s_b`` both negated."""
+    """The lesson's run and the run with ``b_p`` and ``s_hat`` both negated."""
     ml = _ml()
     lesson = ml.simulate()
     mirrored = ml.simulate(lesson.spec, b_p=-lesson.spec.b_p, sign_b=-lesson.spec.sign_b)
@@ -202,7 +221,7 @@ def _check_mirror(answer):
         if given.shape != lesson.theta.shape:
             return False, (f"your function returned shape {given.shape}; it should return one row per sample, "
                            f"like its input {lesson.theta.shape}")
-        target, unchanged, what = mirrored.theta, lesson.theta, "your function"
+        target, unchanged, what = mirrored.theta, lesson.theta, "the history your function returns"
     else:
         given, problem = _as_vector(answer, lesson.n + 1, "the mirrored run's final estimate")
         if problem:
@@ -211,9 +230,9 @@ def _check_mirror(answer):
     tol = 1e-6 if callable(answer) else MIRROR_NUMBER_TOLERANCE
     if np.allclose(given, target, atol=tol):
         return True, ("the mirrored run's theta_hat is minus the lesson's, sample by sample, and x(t) is the "
-                      "same: the plant only feels b_p·theta_hat, and the law's -s_b turns the estimates round.")
+                      "same: the plant only feels b_p·theta_hat, and the law's -s_hat turns the estimates round.")
     if np.allclose(given, unchanged, atol=tol):
-        return False, (f"{what} leaves the estimates unchanged. The plant feels b_p·u = b_p·theta_hat' omega: "
+        return False, (f"{what} is the lesson's own, unchanged. The plant feels b_p·u = b_p·theta_hat' omega: "
                        "with b_p negated and x(t) the same, what must theta_hat do?")
     if not callable(answer) and np.allclose(given, mirrored.theta_star, atol=tol):
         return False, ("that is -theta*, the mirrored loop's matching values; the estimates never reach theta* "
@@ -221,20 +240,20 @@ def _check_mirror(answer):
     if not callable(answer) and np.allclose(given, lesson.theta_star, atol=tol):
         return False, "that is theta*, the matching values; the question is about the estimates the law reaches."
     return False, (f"{what} does not match the mirrored run. Write the plant and the law with b_p -> -b_p and "
-                   "s_b -> -s_b and look for a change of theta_hat that leaves both equations as they were.")
+                   "s_hat -> -s_hat and look for a change of theta_hat that leaves both equations as they were.")
 
 
 def solve_mirror_symmetry():
     def mirror(theta_hat):
         # with b_p -> -b_p the plant still receives b_p u when theta_hat -> -theta_hat, and the law's
-        # -s_b -> +s_b turns theta_hat_dot round, consistent with theta_hat' = -theta_hat from theta_hat(0) = 0
+        # -s_hat -> +s_hat turns theta_hat_dot round, consistent with theta_hat' = -theta_hat from theta_hat(0) = 0
         return -theta_hat
     return mirror
 
 
 register(Exercise(
     name="mirror_symmetry", notebook=NOTEBOOK, level="analyse",
-    prompt=("Negate both b_p and s_b (b_p = -2, s_b = -1, all else the lesson's). The plant states x(t) come out "
+    prompt=("Negate b_p and s_hat together (b_p = -2, s_hat = -1, all else the lesson's). The plant states x(t) come out "
             "the same. Give mirror(theta_hat), a function mapping the lesson's estimates to the mirrored run's, or "
             "the mirrored run's final estimate (3 numbers, to 3 decimals; the lesson's final estimate is "
             "ml.simulate().final_theta)."),
@@ -267,7 +286,7 @@ def _check_blow_up(answer):
         return False, (f"{value:g} looks like milliseconds: the time is asked in seconds, and {value:g} ms is "
                        f"{value / MILLISECONDS:g} s. Write it in seconds.")
     if value >= base * (1 - BLOW_UP_TOLERANCE):
-        return False, (f"{value:g} s is not earlier than the lesson's {base:.3f} s. Gamma scales how fast theta_hat "
+        return False, (f"{value:g} s is not earlier than the {base:.3f} s of the run with diag(8, 8, 5). Gamma scales how fast theta_hat "
                        "moves, and the runaway feeds on theta_hat: a larger Gamma makes it faster.")
     if abs(value - base / 4) <= BLOW_UP_TOLERANCE * base / 4:
         return False, ("that is 1.436 s / 4, as if the time scaled like 1/Gamma; it shrinks more slowly. Gamma "
@@ -285,7 +304,7 @@ def solve_blow_up_time():
 
 register(Exercise(
     name="blow_up_time", notebook=NOTEBOOK, level="transfer",
-    prompt=("With the wrong sign (s_b = -1 on b_p = 2) and Gamma = diag(8, 8, 5) the run (RK4, dt = 2 ms) stops at "
+    prompt=("With the wrong sign (s_hat = -1 on b_p = 2) and Gamma = diag(8, 8, 5) the run (RK4, dt = 2 ms) stops at "
             "1.436 s. Estimate the stop time, in seconds, for Gamma = diag(32, 32, 20) (within 10 %)."),
     checker=_check_blow_up,
     wrong_answers=(1.436, 0.359, 5.744, 760.0),

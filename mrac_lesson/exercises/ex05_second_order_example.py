@@ -54,6 +54,9 @@ def _check_csv_estimate(answer):
     if np.allclose(given, right, atol=CSV_ATOL):
         return True, (f"the final estimate is theta_hat(20) = ({', '.join(f'{v:.8f}' for v in right)}): columns "
                       "theta_x1, theta_x2, theta_r of the last row.")
+    if np.allclose(given, right, atol=0.01):
+        return False, ("close, but too coarse: the task asks for 4 decimals or more, and the CSV gives 17 significant "
+                       "digits. Copy more of each field.")
     if np.allclose(given, res.theta_star, atol=CSV_ATOL):
         return False, ("those are the matching values theta*, not the estimates: the CSV's estimates do not reach "
                        "theta* (a step command pins only theta_x1 + theta_r).")

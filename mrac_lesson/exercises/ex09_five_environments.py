@@ -295,6 +295,14 @@ def step_limit_run(dt: float):
     return ml.simulate(Gamma=STEP_LIMIT_GAMMA, dt=dt)
 
 
+def lesson_step_limit() -> float:
+    """The same limit for the lesson's own Gamma = diag(8, 8, 5) (section 4 of the notebook: about 0.12 s)."""
+    from ..core.simulation import H_RHO_LIMIT
+
+    base = ml.simulate(dt=0.002)
+    return 0.002 * H_RHO_LIMIT / base.h_rho
+
+
 def step_limit() -> float:
     """The dt at which ``h rho`` reaches the RK4 trust limit, scaled from a run at the lesson's dt."""
     from ..core.simulation import H_RHO_LIMIT
@@ -317,6 +325,14 @@ def _check_step_limit(answer):
         return False, f"dt = {value:g} s is more than a tenth of the 20 s run; look for a dt of a few hundredths"
     res = step_limit_run(round(value, 6))
     lo, hi = STEP_LIMIT_BAND
+    lesson_limit = lesson_step_limit()
+    if abs(value - lesson_limit) <= 0.1 * lesson_limit:
+        return False, (f"{value:g} s is the limit for the lesson's Gamma = diag(8, 8, 5) (section 4); with ten times "
+                       f"the gain RK4 measures h·rho = {res.h_rho:.3g} there. Measure h·rho with the larger Gamma.")
+    if abs(value - lesson_limit / 10) <= 0.1 * lesson_limit / 10:
+        return False, (f"{value:g} s is the limit for the lesson's Gamma divided by ten, as if the loop's fastest rate "
+                       f"grew in proportion to Gamma; it grows more slowly (h·rho = {res.h_rho:.3g} at your step). "
+                       "Measure h·rho once with the larger Gamma, then scale in dt alone.")
     where = f"at dt = {value:g} s RK4 measures h·rho = {res.h_rho:.3g} (status {res.status})"
     if lo <= res.h_rho <= hi:
         return True, (f"{where}: right at the limit h·rho = 0.5, which RK4 reaches near dt = {limit:.3g} s. "
@@ -354,43 +370,40 @@ MISWIRED_INPUTS = ("x_m", "-x")      # the colleague's junction: e' = x_m - x = 
 def _repairing_sign():
     from ..core.spec import LESSON_EXAMPLE
 
-    # e' = -e flips sigma_e, so the law -s_b Gamma omega sigma_e' = +s_b Gamma omega sigma_e acts like the sign
-    # -s_b: the loop is the lesson's (sgn b_p) when -s_b = sgn b_p
+    # e' = -e flips sigma_e, so the law -s_hat Gamma omega sigma_e' = +s_hat Gamma omega sigma_e acts like the sign
+    # -s_hat: the loop is the lesson's (sgn b_p) when -s_hat = sgn b_p
     return -float(np.sign(LESSON_EXAMPLE.b_p)), LESSON_EXAMPLE.b_p
 
 
 def _check_repairing_sign(answer):
-    value = read_number(answer)
-    if value is None:
-        if isinstance(answer, str):
-            return False, ("give the sign as a number, not as text: answer = 1 or answer = -1 (no quotes), "
-                           f"got {answer!r}")
-        return False, f"give the implemented sign s_b as one number, +1 or -1, got {short_repr(answer)}"
+    value, problem = _as_number(answer, "the implemented sign s_hat (+1 or -1)")   # "-1" as text is read too
+    if problem:
+        return False, problem
     right, b_p = _repairing_sign()
     if value == right:
-        return True, (f"the sign s_b = {right:+g}: the junction x_m - x hands the law -e, so sigma_e changes sign "
-                      "and so does the law's right-hand side. Flipping s_b flips it back: the state [x, x_m, "
+        return True, (f"the sign s_hat = {right:+g}: the junction x_m - x hands the law -e, so sigma_e changes sign "
+                      "and so does the law's right-hand side. Flipping s_hat flips it back: the state [x, x_m, "
                       "theta_hat] is the lesson's, sample for sample (the diagram's e output is its negative).")
     if value == -right:
-        return False, (f"with s_b = {-right:+g} the miswired law pushes theta_hat the wrong way: sigma_e has the "
+        return False, (f"with s_hat = {-right:+g} the miswired law pushes theta_hat the wrong way: sigma_e has the "
                        "wrong sign, which is the wrong-sign loop of 04_wrong_sign, and it blows up near 1.44 s.")
     if value == 0:
-        return False, "s_b = 0 switches adaptation off; the law needs a sign, +1 or -1."
-    return False, f"s_b is a sign: +1 or -1, not {value:g}. Which one undoes the junction's sign flip?"
+        return False, "s_hat = 0 switches adaptation off; the law needs a sign, +1 or -1."
+    return False, f"s_hat is a sign: +1 or -1, not {value:g}. Which one undoes the junction's sign flip?"
 
 
 def solve_miswired_junction_sign():
     b_p = ml.LESSON_EXAMPLE.b_p
     # the junction x_m - x hands the law -e, so sigma_e and with it the law's right-hand side change sign:
-    # -s_b Gamma omega (-sigma_e) = -(-s_b) Gamma omega sigma_e, the correct law with the sign -s_b.
-    # The loop is the lesson's when -s_b = sgn b_p:
+    # -s_hat Gamma omega (-sigma_e) = -(-s_hat) Gamma omega sigma_e, the correct law with the sign -s_hat.
+    # The loop is the lesson's when -s_hat = sgn b_p:
     return -np.sign(b_p)
 
 
 register(Exercise(
     name="miswired_junction_sign", notebook=NOTEBOOK, level="transfer",
     prompt=("A colleague wires the error junction as ct.summing_junction(inputs=['x_m', '-x'], ...) in the lesson's "
-            "loop (b_p = 2). Which implemented sign s_b makes the miswired diagram track exactly like the lesson's?"),
+            "loop (b_p = 2). Which implemented sign s_hat makes the miswired diagram track exactly like the lesson's?"),
     checker=_check_repairing_sign, wrong_answers=(1.0, 0.0, 2.0),
     hint="one number, e.g. answer = 1",
     solution=solve_miswired_junction_sign))
