@@ -18,12 +18,12 @@ a, a_m, b_p, b_m = sp.symbols("a a_m b_p b_m", real=True)
 
 #: A right answer to every exercise of the two notebooks (worked out by hand, see the notebooks' solutions).
 RIGHT = {
-    "p3_mixed_coefficient": -6.0,
-    "p1_theta_star_numbers": [4.0, 7.0, -8.0],
+    "p3_mixed_coefficient": [0.0, 4.0, -6.0, 0.0],
+    "p1_theta_star_numbers": [2.0, 0.5, -0.5],
     "p4_lyapunov_P": [[1.25, 0.25], [0.25, 0.25]],
     "p5_pinned_sum": 0.25,
     "p1_first_order_symbolic": ((a - a_m) / b_p, b_m / b_p),
-    "bench_reversed_sensor": -1,
+    "bench_reversed_sensor": +1,
     "bench_leading_term": 2e-3,
     "trip_time_tight_monitor": 0.774,
     "weakest_actuator": 0.2,
@@ -52,15 +52,26 @@ def test_right_answer_is_accepted(name):
 
 
 def test_the_sign_mistakes_are_named():
-    assert "|b_p|" in check("p1_theta_star_numbers", [-4.0, -7.0, 8.0]).message
-    assert "wrong sign" in check("p1_theta_star_numbers", [-4.0, -7.0, -8.0]).message
+    assert "|b_p|" in check("p3_mixed_coefficient", [0.0, 4.0, 6.0, 0.0]).message
+    assert "swapped right and wrong" in check("p3_mixed_coefficient", [4.0, 0.0, 0.0, -6.0]).message
+    assert "b_p for |b_p|" in check("p3_mixed_coefficient", [0.0, 4.0, 0.0, -6.0]).message
+    assert "case 4" in check("p3_mixed_coefficient", [0.0, 4.0, -6.0, 1.0]).message
+    assert "sign of b_p" in check("p1_theta_star_numbers", [6.0, 7.5, 0.5]).message
+    assert "wrong sign" in check("p1_theta_star_numbers", [6.0, 7.5, -0.5]).message
+    assert "inverted" in check("p1_theta_star_numbers", [-4.0, -10.0, -2.0]).message
+    assert "order" in check("p1_theta_star_numbers", [-0.5, 2.0, 0.5]).message
     assert "|b_p|" in check("p1_first_order_symbolic", ((a - a_m) / sp.Abs(b_p), b_m / sp.Abs(b_p))).message
     assert "wrong sign" in check("p1_first_order_symbolic", ((a_m - a) / b_p, b_m / b_p)).message
     assert "transposed" in check("p4_lyapunov_P", [[1.0, -0.5], [-0.5, 0.5]]).message
     assert "symmetric" in check("p4_lyapunov_P", [[1.25, 0.25], [0.0, 0.25]]).message
-    assert "documented" in check("bench_reversed_sensor", 1).message
+    assert "documented" in check("bench_reversed_sensor", -1).message
     assert "t^1" in check("bench_leading_term", 0.04).message
     assert "2!" in check("bench_leading_term", 4e-3).message
+    assert "k_p is missing" in check("bench_leading_term", 1e-3).message
+    assert "not by rho = 3" in check("bench_third_order", -0.5 * 0.2 * 0.1 ** 3 / 3).message
+    assert "imaginary part" in check("frozen_loop_eigenvalues", [0.8, 1.35]).message
+    assert "last row" in check("frozen_loop_eigenvalues", [-2.46, 1.6]).message
+    assert "u_max itself" in check("weakest_actuator", 5.0).message
     assert "milliseconds" in check("bench_leading_term", 2000.0).message
     assert "simulation itself stops" in check("trip_time_tight_monitor", 1.436).message
     assert "before the rewiring" in check("frozen_loop_eigenvalues", [-4.11187121, 0.11187121]).message
@@ -91,8 +102,9 @@ def test_symbolic_answer_is_read_whatever_the_readers_symbols():
 
 def test_checkers_use_the_package_values():
     """The references move with the package: theta*, P, the bench record, the monitor's trip."""
-    assert np.allclose(RIGHT["p1_theta_star_numbers"], ml.matching_parameters(
-        ml.companion_matrix((2.0, 0.5)), -0.5, ml.companion_matrix((4.0, 4.0)), 4.0))
+    a_1, a_2, gain = RIGHT["p1_theta_star_numbers"]
+    assert np.allclose(ml.matching_parameters(ml.companion_matrix((a_1, a_2)), gain,
+                                              ml.companion_matrix((4.0, 4.0)), 4.0), [4.0, 7.0, -8.0])
     assert np.allclose(RIGHT["p4_lyapunov_P"], ml.lyapunov_matrix(ml.companion_matrix((2.0, 3.0))))
     run = ml.simulate(sign_b=-1)
     assert ml.monitoring.Monitor(e_max=1.5).check(run).t_trip == pytest.approx(RIGHT["trip_time_tight_monitor"])
@@ -107,7 +119,7 @@ def test_a_pair_given_swapped_or_as_a_set_is_named():
                       sp.FiniteSet((a - a_m) / b_p, b_m / b_p)):
         verdict = check("p1_first_order_symbolic", unordered)
         assert verdict.correct is False and "order" in verdict.message, (unordered, verdict.message)
-    verdict = check("p1_theta_star_numbers", {4.0, 7.0, -8.0})
+    verdict = check("p1_theta_star_numbers", {2.0, 0.5, -0.5})
     assert verdict.correct is False and "order" in verdict.message
     # eigenvalues have no order: a set of them is the same answer
     assert check("frozen_loop_eigenvalues", {0.80 + 1.35j, 0.80 - 1.35j}).correct
@@ -117,9 +129,9 @@ def test_text_and_bytes_are_not_a_sign_or_a_number():
     for text in (b"-1", np.bytes_(b"-1"), np.array(b"-1"), np.array("-1"), "-1", bytearray(b"\xff"), True, np.True_):
         verdict = check("bench_reversed_sensor", text)
         assert verdict.correct is False, f"{text!r} was accepted as a sign"
-    assert check("bench_reversed_sensor", -1 + 0j).correct and check("bench_reversed_sensor", np.int8(-1)).correct
-    assert check("p3_mixed_coefficient", np.array("-6")).correct is False
-    assert check("p1_theta_star_numbers", ["4", "7", "-8"]).correct is False
+    assert check("bench_reversed_sensor", 1 + 0j).correct and check("bench_reversed_sensor", np.int8(1)).correct
+    assert check("p3_mixed_coefficient", np.array(["0", "4", "-6", "0"])).correct is False
+    assert check("p1_theta_star_numbers", ["2", "0.5", "-0.5"]).correct is False
     assert check("frozen_loop_eigenvalues", ["0.8+1.35j", "0.8-1.35j"]).correct is False
 
 
@@ -191,11 +203,11 @@ def test_messages_start_with_a_word_not_a_capitalised_symbol():
 
 def test_claims_of_the_06_solutions():
     from mrac_lesson.exercises import ex06_problems as ex06
-    # p1_theta_star_numbers: the hand formula is the package's; |b_p| in its place makes a loop that runs away
-    hand = ex06.solve_p1_theta_star_numbers()
-    assert np.allclose(hand, ml.matching_parameters(ml.companion_matrix((2, 0.5)), -0.5,
-                                                    ml.companion_matrix((4, 4)), 4))
-    assert ml.monitoring.fixed_gain_eigenvalues((2, 0.5), -0.5, [-4.0, -7.0]).real.max() > 0
+    # p1_theta_star_numbers: the plant found by hand is matched by the design theta* = (4, 7, -8); theta_r* has the
+    # sign of b_p (b_m > 0)
+    a_1, a_2, gain = ex06.solve_p1_theta_star_numbers()
+    theta = ml.matching_parameters(ml.companion_matrix((a_1, a_2)), gain, ml.companion_matrix((4, 4)), 4)
+    assert np.allclose(theta, [4.0, 7.0, -8.0]) and np.sign(theta[2]) == np.sign(gain) == -1
     # p4_lyapunov_P: P symmetric positive definite (determinant 5/16 - 1/16 > 0)
     P = np.array(ex06.solve_p4_lyapunov_P(), dtype=float)
     assert np.allclose(P, P.T) and np.all(np.linalg.eigvalsh(P) > 0) and np.isclose(np.linalg.det(P), 0.25)
@@ -205,14 +217,18 @@ def test_claims_of_the_06_solutions():
     assert abs(run.final_theta[0] + run.final_theta[2] - 0.25) < 1e-5
     assert np.allclose(run.theta_star, [-0.75, -0.7, 1.0]) and run.theta_star[0] + run.theta_star[2] == 0.25
     assert np.linalg.norm(run.final_theta - run.theta_star) > 0.3
-    # p3_mixed_coefficient: -6 = 2 b_p
-    assert ex06.solve_p3_mixed_coefficient() == 2 * -3.0
+    # p3_mixed_coefficient: 0 when s_hat = sgn b_p, else 2 b_p
+    cases = [(2.0, 1.0), (2.0, -1.0), (-3.0, 1.0), (-3.0, -1.0)]
+    assert ex06.solve_p3_mixed_coefficient() == [0.0 if s == np.sign(g) else 2 * g for g, s in cases]
 
 
 def test_claims_of_the_07_solutions():
     from mrac_lesson.topics.monitoring import Monitor, bench_polarity_test, simulate_supervised, wired_spec
-    # bench_reversed_sensor: the bench measures the sign of the wired loop's gain
-    assert bench_polarity_test(sensor_sign=-1).measured_sign == np.sign(wired_spec(sensor_sign=-1).b_p) == -1
+    # bench_reversed_sensor: the bench measures the sign of the wired loop's gain, -b_p = +1.5, and refuses s_b = -1
+    plant = dict(b_p=-1.5, sign_b=-1)
+    bench = bench_polarity_test(sensor_sign=-1, **plant)
+    assert bench.measured_sign == np.sign(wired_spec(sensor_sign=-1, **plant).b_p) == 1
+    assert wired_spec(sensor_sign=-1, **plant).b_p == 1.5 and bench.refusal.parameter == "sign_b"
     # bench_leading_term: the exact response is about 4 % below the leading term
     bench = bench_polarity_test(u_test=0.2, duration=0.1)
     assert 0.955 < bench.y[-1] / RIGHT["bench_leading_term"] < 0.965
@@ -234,3 +250,14 @@ def test_claims_of_the_07_solutions():
     third = bench_polarity_test(a_p=(1.0, 2.0, 2.0), a_m=(1.0, 3.0, 3.0), b_p=-0.5, sign_b=-1, u_test=0.2,
                                 duration=0.1)
     assert third.passed and third.measured_sign == -1.0 and f"{RIGHT['bench_third_order']:.3g}" == "-1.67e-05"
+
+
+def test_slips_of_form_are_named_in_words():
+    """A name and '=' in a text answer, a bracket slip, a single estimate for the sum, a matrix given flat."""
+    assert "without a name and '='" in check("p1_first_order_symbolic", "theta_x = (a - a_m)/b_p").message
+    assert "brackets" in check("p1_first_order_symbolic", "(a - a_m/b_p, b_m/b_p)").message
+    assert "theta_x1* alone" in check("p5_pinned_sum", -0.75).message
+    assert "inverted" in check("p5_pinned_sum", 4.0).message
+    flat = check("p4_lyapunov_P", [1.25, 0.25, 0.25, 0.25]).message
+    assert "2x2 matrix" in flat and "as a 2x2 matrix (a nested" not in flat
+    assert "you gave 1" in check("p3_mixed_coefficient", -6.0).message

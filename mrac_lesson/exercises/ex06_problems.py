@@ -1,9 +1,10 @@
 """Exercises of ``06_problems``: variants of the lesson's Problems 1-5 with new numbers.
 
-Every checker computes its reference answer with the package (``matching_parameters``,
+Every checker computes its reference answer with the package (``companion_matrix``,
 ``lyapunov_matrix``, ``ClosedLoop``) or from the equations, never from a stored result, and
-names the typical mistakes: a flipped sign, ``|b_p|`` where the sign belongs, the transposed
-Lyapunov equation, a factor of 2, the two entries of a pair swapped. Each exercise's worked
+names the typical mistakes: a flipped sign, ``|b_p|`` where the sign belongs, right and wrong
+sign swapped, an inverted gain, the transposed Lyapunov equation, a factor of 2, the two entries
+of a pair swapped. Each exercise's worked
 solution is a ``solve_*`` function of this module, shown only on request
 (``ml.exercises.solution(name)``).
 
@@ -23,8 +24,8 @@ import time
 import numpy as np
 
 from ..core.closed_loop import ClosedLoop
-from ..core.design import lyapunov_matrix, matching_parameters
-from ..core.systems import companion_matrix
+from ..core.design import lyapunov_matrix
+from ..core.systems import companion_matrix, input_vector
 from ..core.validation import short_repr
 from . import Exercise, register
 
@@ -130,7 +131,7 @@ def numbers(answer, shape: tuple, what: str, *, complex_ok: bool = False):
     try:
         arr = raw.astype(complex)
     except OverflowError:
-        return None, f"a number in {quote(answer)} is far too large: give {what}"
+        return None, f"a number in your answer is far too large for a float: give {what}"
     except (TypeError, ValueError):
         return None, f"give {what} as numbers; could not read {quote(answer)}"
     if not complex_ok:
@@ -140,8 +141,12 @@ def numbers(answer, shape: tuple, what: str, *, complex_ok: bool = False):
     if len(shape) == 1 and arr.ndim == 2 and 1 in arr.shape and arr.size == shape[0]:
         arr = arr.reshape(-1)  # a column (or a one-row matrix) where a vector is meant
     if arr.shape != tuple(shape):
-        size = "x".join(str(s) for s in shape)
-        return None, f"give {what} as {size} numbers; your answer has shape {arr.shape}"
+        if len(shape) == 2:
+            rows, cols = shape
+            return None, (f"give {what} as a {rows}x{cols} matrix, {rows} rows of {cols} numbers each; your answer "
+                          f"has shape {arr.shape}")
+        given = f"you gave {arr.size}" if arr.ndim <= 1 else f"your answer has shape {arr.shape}"
+        return None, f"give {what} as {shape[0]} numbers; {given}"
     if not np.all(np.isfinite(arr)):
         return None, f"give {what} as finite numbers (yours are too large or not numbers)"
     return arr, None
@@ -181,6 +186,9 @@ def _from_text(text: str, names: dict, deadline: float):
     sp = _sympy()
     if len(text) > MAX_TEXT:
         raise _Refused(f"the text is {len(text)} characters long; write the answer in at most {MAX_TEXT}")
+    if "=" in text.replace("==", ""):
+        raise _Refused("write only the expressions, without a name and '=' in front: the answer is the pair itself, "
+                       "(expression_1, expression_2)")
     try:
         tree = ast.parse(text.strip(), mode="eval").body
     except (SyntaxError, ValueError, RecursionError, MemoryError):
@@ -379,86 +387,114 @@ def same_values(left, right, rtol: float = 1e-12) -> bool:
     return bool(pairs) and all(a is not None and abs(a - b) <= rtol * (1 + abs(b)) for a, b in pairs)
 
 
-# -- recall: the uncancelled coefficient (Problem 3 with a negative gain) ------------------------------------
+# -- recall: the mixed term's coefficient in four cases (Problems 2 and 3) ---------------------------------
 
-P3_BP, P3_S_HAT = -3.0, 1.0
+#: (b_p, s_hat): the plant's gain and the sign the law implements, in the order the task lists them.
+P3_CASES = ((2.0, 1.0), (2.0, -1.0), (-3.0, 1.0), (-3.0, -1.0))
+
+
+def _p3_coefficients(magnitude=abs):
+    return np.array([b_p - magnitude(b_p) * s_hat for b_p, s_hat in P3_CASES])
+
+
+def _case(i: int) -> str:
+    b_p, s_hat = P3_CASES[i]
+    return f"case {i + 1} (b_p = {b_p:g}, s_hat = {s_hat:+g})"
 
 
 def _check_mixed_coefficient(answer):
-    value, problem = one_number(answer, "the coefficient b_p - |b_p| s_hat")
+    value, problem = numbers(answer, (4,), "the four coefficients (one per case, in order)")
     if problem:
         return False, problem
-    right = P3_BP - abs(P3_BP) * P3_S_HAT
+    right = _p3_coefficients()
     if _close(value, right):
-        return True, (f"with b_p = {P3_BP:g} and s_hat = +1 the coefficient is {P3_BP:g} - {abs(P3_BP):g} = "
-                      f"{right:g} = 2 b_p: the two halves add instead of cancelling, and the term has no fixed sign.")
+        return True, ("0, 4, -6, 0: the term cancels exactly when s_hat = sgn b_p (Problem 2), and a wrong sign "
+                      "leaves 2 b_p, of the sign of b_p (Problem 3).")
+    matched = [i for i in (0, 3) if _close(value[i], 0.0)]
+    if len(matched) < 2 and _close(value[[1, 2]], 0.0):
+        return False, ("you swapped right and wrong: with s_hat = sgn b_p (cases 1 and 4) the two halves cancel to 0; "
+                       "with the wrong sign (cases 2 and 3) they add.")
     if _close(value, -right):
-        return False, (f"the size is right but not the sign: b_p = {P3_BP:g} is negative, so 2 b_p = {right:g} "
-                       "(you used |b_p| where the sign belongs).")
-    if _close(value, 0.0):
-        return False, ("the term cancels only when s_hat = sgn b_p; here b_p < 0 but the law implements s_hat = +1, "
-                       "so the two halves add.")
-    if _close(abs(value), abs(P3_BP)):
-        return False, "you kept one half only: b_p - |b_p| s_hat = b_p + b_p here (|b_p| s_hat = -b_p)."
-    return False, f"evaluate b_p - |b_p| s_hat with b_p = {P3_BP:g} and s_hat = +1."
+        return False, "every sign is reversed: the coefficient is b_p - |b_p| s_hat, not |b_p| s_hat - b_p."
+    if _close(value, right / 2):
+        return False, "the two halves add when the sign is wrong: b_p - |b_p| s_hat = 2 b_p there, not b_p."
+    if _close(value, np.abs(right)):
+        return False, (f"{_case(2)}: b_p is negative, so 2 b_p = -6; you used |b_p| where the signed gain belongs "
+                       "(|b_p| is only in the law's term).")
+    if _close(value, _p3_coefficients(magnitude=lambda b: b)):
+        return False, "you wrote b_p for |b_p|: |b_p| = 3 when b_p = -3, so the law's term is 3 s_hat there."
+    wrong = [_case(i) for i in range(4) if not _close(value[i], right[i])]
+    return False, f"evaluate b_p - |b_p| s_hat again for {' and '.join(wrong)}."
 
 
 def solve_p3_mixed_coefficient():
-    b_p, s_hat = -3.0, +1.0            # the plant's gain, and the sign the law implements (the wrong one)
+    cases = [(2.0, +1.0), (2.0, -1.0), (-3.0, +1.0), (-3.0, -1.0)]   # (b_p, the sign s_hat the law implements)
     # the two mixed terms of V_dot add to (b_p - |b_p| s_hat) sigma_e theta_tilde^T omega
-    return b_p - abs(b_p) * s_hat
+    return [b_p - abs(b_p) * s_hat for b_p, s_hat in cases]
 
 
 register(Exercise(
     name="p3_mixed_coefficient", notebook=NOTEBOOK, level="recall",
-    prompt=("A plant has b_p = -3, but the law implements s_hat = +1. What is the coefficient "
-            "b_p - |b_p| s_hat of the mixed term in V_dot?"),
-    checker=_check_mixed_coefficient, wrong_answers=(6.0, 0.0, -3.0),
-    hint="a single number, e.g. answer = -1.5", solution=solve_p3_mixed_coefficient))
+    prompt=("Give the coefficient b_p - |b_p| s_hat of the mixed term in V_dot for (b_p, s_hat) = (2, +1), (2, -1), "
+            "(-3, +1), (-3, -1): four numbers, in that order."),
+    checker=_check_mixed_coefficient,
+    wrong_answers=([0.0, 4.0, 6.0, 0.0], [4.0, 0.0, 0.0, -6.0], [0.0, -4.0, 6.0, 0.0], [0.0, 2.0, -3.0, 0.0],
+                   [0.0, 4.0, 0.0, -6.0]),
+    hint="four numbers in a list, e.g. answer = [1, 0, -1, 2]", solution=solve_p3_mixed_coefficient))
 
 
-# -- apply: matching parameters with new numbers (Problem 1) ------------------------------------------------
+# -- apply: the plant behind a design (Problem 1 backwards) -------------------------------------------------
 
-P1_AP, P1_BP, P1_AM, P1_BM = (2.0, 0.5), -0.5, (4.0, 4.0), 4.0
+P1_THETA, P1_AM, P1_BM = (4.0, 7.0, -8.0), (4.0, 4.0), 4.0
 
 
-def _p1_reference(b_p=P1_BP):
-    return matching_parameters(companion_matrix(P1_AP), b_p, companion_matrix(P1_AM), P1_BM)
+def _p1_reference():
+    """(a_1, a_2, b_p) of the plant that the design P1_THETA matches to the model, by the package's matrices."""
+    b_p = P1_BM / P1_THETA[2]                                     # b_p theta_r* = b_m
+    A_p = companion_matrix(P1_AM) - b_p * np.outer(input_vector(2), P1_THETA[:2])   # A_p = A_m - b_p b0 theta_x*^T
+    a_p = -A_p[-1]
+    return np.array([a_p[0], a_p[1], b_p])
 
 
 def _check_theta_star_numbers(answer):
-    value, problem = numbers(answer, (3,), "theta* = [theta_x1*, theta_x2*, theta_r*]")
+    value, problem = numbers(answer, (3,), "the plant [a_1, a_2, b_p]")
     if problem:
         return False, problem
     right = _p1_reference()
     if _close(value, right):
-        return True, f"with b_p < 0 every matching gain changes sign: theta* = {np.round(right, 6).tolist()}."
-    if _close(value, _p1_reference(abs(P1_BP))):
-        return False, ("you used |b_p| = 0.5 where the sign belongs: the matching equations hold with the signed "
-                       "b_p = -0.5, which flips every gain (theta_r* = b_m / b_p is negative).")
-    if _close(value[:2], -right[:2]) and _close(value[2], right[2]):
-        return False, ("your theta_r* is right; your theta_x* has the wrong sign: from -a_i + b_p theta_xi* = -a_mi, "
-                       "theta_xi* = (a_i - a_mi) / b_p, not (a_mi - a_i) / b_p.")
-    if _close(value[:2], right[:2]):
-        return False, "your theta_x* is right; theta_r* comes from b_p theta_r* = b_m, so theta_r* = b_m / b_p."
-    if _close(value[::-1], right):
-        return False, "these are the right numbers in reverse order: give [theta_x1*, theta_x2*, theta_r*]."
-    return False, "solve the last row of A_p + b_p b0 theta_x*^T = A_m entry by entry, and b_p theta_r* = b_m."
+        return True, (f"the plant is a_p = ({right[0]:g}, {right[1]:g}), b_p = {right[2]:g}, a plant of B-: with "
+                      "b_m > 0, theta_r* = b_m / b_p has the sign of b_p.")
+    if _close(np.sort(value), np.sort(right)):
+        return False, "these are the right numbers in another order: give [a_1, a_2, b_p]."
+    if _close(value[2], P1_THETA[2] / P1_BM):
+        return False, "b_p is inverted: b_p theta_r* = b_m gives b_p = b_m / theta_r*, not theta_r* / b_m."
+    if _close(value[2], -right[2]):
+        return False, ("the sign of b_p is off: theta_r* = b_m / b_p is negative while b_m is positive, so b_p is "
+                       "negative (a plant of B-).")
+    if _close(value[2], right[2]) and _close(value[:2], 2 * np.array(P1_AM) - right[:2]):
+        return False, ("b_p is right; the a_i are not: the term b_p theta_xi* has the wrong sign in them (solve "
+                       "-a_i + b_p theta_xi* = -a_mi for a_i once more).")
+    if _close(value[2], right[2]):
+        wrong = [name for name, v, r in zip(("a_1", "a_2"), value[:2], right[:2]) if not _close(v, r)]
+        return False, f"b_p is right; recompute {' and '.join(wrong)} from the last row, -a_i + b_p theta_xi* = -a_mi."
+    return False, "start from b_p theta_r* = b_m for b_p, then solve the last row -a_i + b_p theta_xi* = -a_mi for a_i."
 
 
 def solve_p1_theta_star_numbers():
-    a_1, a_2, b_p = 2.0, 0.5, -0.5         # the plant, its gain with its sign
-    a_m1, a_m2, b_m = 4.0, 4.0, 4.0        # the model
-    # Problem 1: theta_xi* = (a_i - a_mi) / b_p and theta_r* = b_m / b_p, with the signed b_p
-    # (ml.matching_parameters(ml.companion_matrix((2, 0.5)), -0.5, ml.companion_matrix((4, 4)), 4) agrees)
-    return [(a_1 - a_m1) / b_p, (a_2 - a_m2) / b_p, b_m / b_p]
+    theta_x1, theta_x2, theta_r = 4.0, 7.0, -8.0     # the design
+    a_m1, a_m2, b_m = 4.0, 4.0, 4.0                  # the model
+    b_p = b_m / theta_r                              # Problem 1's b_p theta_r* = b_m, solved for b_p
+    # the last row, -a_i + b_p theta_xi* = -a_mi, solved for a_i
+    # (ml.matching_parameters(ml.companion_matrix((a_1, a_2)), b_p, ml.companion_matrix((4, 4)), 4) gives theta* back)
+    return [a_m1 + b_p * theta_x1, a_m2 + b_p * theta_x2, b_p]
 
 
 register(Exercise(
     name="p1_theta_star_numbers", notebook=NOTEBOOK, level="apply",
-    prompt=("Plant a_p = (2, 0.5) with b_p = -0.5, model a_m = (4, 4) with b_m = 4: give theta* = "
-            "[theta_x1*, theta_x2*, theta_r*]."),
-    checker=_check_theta_star_numbers, wrong_answers=([-4.0, -7.0, 8.0], [-4.0, -7.0, -8.0], [4.0, 7.0, -0.125]),
+    prompt=("A loop designed for the model a_m = (4, 4), b_m = 4 has theta* = (4, 7, -8). Which plant is it? Give "
+            "[a_1, a_2, b_p]."),
+    checker=_check_theta_star_numbers, wrong_answers=([-4.0, -10.0, -2.0], [6.0, 7.5, 0.5], [6.0, 7.5, -0.5],
+                                                      [-0.5, 2.0, 0.5]),
     hint="three numbers in a list, e.g. answer = [1.0, 2.0, 3.0]", solution=solve_p1_theta_star_numbers))
 
 
@@ -468,7 +504,7 @@ P4_AM = (2.0, 3.0)
 
 
 def _check_lyapunov_P(answer):
-    P, problem = numbers(answer, (2, 2), "P as a 2x2 matrix (a nested list or an array)")
+    P, problem = numbers(answer, (2, 2), "P (a nested list or an array)")
     if problem:
         return False, problem
     A_m = companion_matrix(P4_AM)
@@ -533,8 +569,11 @@ def _check_pinned_sum(answer):
     if _close(value, 0.5, rtol=1e-4):
         return False, ("0.5 is the sum for the lesson's b_p = 2; at steady state u = a_1 x1 / b_p, so the pinned "
                        "sum changes with b_p.")
-    if _close(value, loop.theta_star[-1], rtol=1e-4):
-        return False, "that is theta_r* alone; the step pins only the sum theta_x1 + theta_r, not each estimate."
+    for name, single in (("theta_r*", loop.theta_star[-1]), ("theta_x1*", loop.theta_star[0])):
+        if _close(value, single, rtol=1e-4):
+            return False, f"that is {name} alone; the step pins only the sum theta_x1 + theta_r, not each estimate."
+    if _close(value, 1 / right, rtol=1e-4):
+        return False, f"inverted: the settled control is u = a_1 x1 / b_p = 1/{1 / right:g}, not b_p / a_1."
     if _close(value, -right, rtol=1e-4):
         return False, "the sign is off: with b_p > 0 the steady-state control u = a_1 x1 / b_p is positive."
     return False, ("at steady state x = (1, 0) and r = 1; the plant's last row gives 0 = -a_1 x1 + b_p u, and "
@@ -610,6 +649,9 @@ def _check_first_order_symbolic(answer):
     if only_positive:
         return False, ("you used |b_p| where the sign belongs: that is right for b_p > 0 only, and the matching "
                        "equations -a + b_p theta_x = -a_m and b_p theta_r = b_m hold for b_p < 0 too.")
+    a_, a_m_, b_p_ = names["a"], names["a_m"], names["b_p"]
+    if not same[0] and same_values(mine[0], values_at(a_ - a_m_ / b_p_, points)):
+        return False, "mind the brackets: in a - a_m/b_p only a_m is divided by b_p."
     flipped = same_values([-v if v is not None else None for v in mine[0]], right[0])
     if not same[0] and flipped:
         return False, "your theta_x has the wrong sign: -a + b_p theta_x = -a_m gives theta_x = (a - a_m)/b_p."

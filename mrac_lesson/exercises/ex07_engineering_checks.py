@@ -45,20 +45,26 @@ def _unit_slip(value: float, times: dict, tolerance: float = 0.05) -> str | None
     return None
 
 
-# -- recall: what a reversed sensor does to the measured direction ------------------------------------------
+# -- recall: what a reversed sensor does to the measured direction, on a plant of B- ------------------------
+
+#: The plant on the bench: the lesson's, but documented with a negative gain (B-) and configured s_b = -1.
+SENSOR_PLANT = dict(b_p=-1.5, sign_b=-1.0)
+
 
 def _check_reversed_sensor_sign(answer):
     value, problem = one_number(answer, "the measured direction (+1 or -1)")
     if problem:
         return False, problem
-    bench = _monitoring().bench_polarity_test(sensor_sign=-1.0)
+    bench = _monitoring().bench_polarity_test(sensor_sign=-1.0, **SENSOR_PLANT)
     right = bench.measured_sign
     if value == right:
-        return True, (f"the bench measures {right:+.0f}: the sensor reads -x1, so the response the controller sees "
-                      "starts downwards; the loop as wired has the apparent gain -b_p.")
+        return True, (f"the bench measures {right:+.0f}: the plant moves x1 down, the reversed sensor reads it as up, "
+                      "so the loop as wired has the apparent gain -b_p = +1.5 and the configured s_b = -1 is refused.")
     if value == -right:
-        return False, ("that is the documented sgn b_p = +1 of the plant; the bench measures the whole chain "
+        return False, ("that is the documented sgn b_p = -1 of the plant; the bench measures the whole chain "
                        "actuator -> plant -> sensor, and the reversed sensor flips what it reads.")
+    if value == 0:
+        return False, "a first response of a nonzero gain is never flat: it moves up (+1) or down (-1)."
     if abs(value) != 1.0:
         return False, "a direction is +1 or -1, not the size of a gain."
     return False, "give +1 or -1."
@@ -67,16 +73,17 @@ def _check_reversed_sensor_sign(answer):
 def solve_bench_reversed_sensor():
     import mrac_lesson as ml
 
-    # the bench sees the whole chain actuator -> plant -> sensor; here the x1 sensor is mounted reversed
-    bench = ml.monitoring.bench_polarity_test(sensor_sign=-1)
+    # the bench sees the whole chain actuator -> plant -> sensor; the plant has b_p = -1.5 (B-), its x1 sensor
+    # is mounted reversed
+    bench = ml.monitoring.bench_polarity_test(b_p=-1.5, sign_b=-1, sensor_sign=-1)
     return bench.measured_sign
 
 
 register(Exercise(
     name="bench_reversed_sensor", notebook=NOTEBOOK, level="recall",
-    prompt=("The lesson's plant (b_p = +2) is on the bench with its x1 sensor mounted reversed (actuator correct). "
-            "Which direction, +1 or -1, does the bench polarity test measure?"),
-    checker=_check_reversed_sensor_sign, wrong_answers=(1.0, 2.0),
+    prompt=("A plant documented with b_p = -1.5 (B-, s_b = -1) is on the bench with its x1 sensor mounted reversed "
+            "(actuator correct). Which direction, +1 or -1, does the bench polarity test measure?"),
+    checker=_check_reversed_sensor_sign, wrong_answers=(-1.0, 1.5, 0.0),
     hint="answer = +1 or answer = -1", solution=solve_bench_reversed_sensor))
 
 
@@ -93,13 +100,17 @@ def _check_leading_term(answer, *, bench=None, u=BENCH_U, T=BENCH_T, k=2.0, rho=
         bench = _monitoring().bench_polarity_test(u_test=u, duration=T)
     leading, exact = bench.expected[-1], bench.y[-1]
     if _close(value, leading, rtol=0.02) or _close(value, exact, rtol=0.02):
-        return True, (f"the initial-direction term k u T^{rho}/{rho}! is {leading:.4g}; the exact response is "
+        return True, (f"the initial-direction term k_p u T^{rho}/{rho}! is {leading:.4g}; the exact response is "
                       f"{exact:.4g}, {abs(exact / leading - 1) * 100:.1f} % below: the next term of the series.")
     if _close(abs(value), abs(leading) * 1000.0 ** rho, rtol=0.02):
         return False, (f"that is {1000 ** rho:g} times too large: T went in as milliseconds; the initial-direction "
                        f"term takes T in seconds (T = {T:g} s).")
     if _close(value, -leading, rtol=0.02):
-        return False, f"the size is right, the sign is not: the response starts in the direction sgn(k) = {np.sign(k):+.0f}."
+        return False, f"the size is right, the sign is not: the response starts in the direction sgn k_p = {np.sign(k):+.0f}."
+    if abs(k) != 1 and _close(value, leading / k, rtol=0.02):
+        return False, f"k_p is missing: the input reaches x1 multiplied by the gain k_p = b_p = {k:g}."
+    if rho > 2 and _close(value, k * u * T ** rho / rho, rtol=0.02):
+        return False, f"divide by rho! = {math.factorial(rho)}, not by rho = {rho}: each integrator adds its own factor."
     for power in range(0, rho + 2):
         for with_factorial in (True, False):
             guess = k * u * T ** power / (math.factorial(power) if with_factorial else 1)
@@ -108,9 +119,9 @@ def _check_leading_term(answer, *, bench=None, u=BENCH_U, T=BENCH_T, k=2.0, rho=
             if _close(abs(value), abs(guess), rtol=0.02):
                 if power != rho:
                     return False, (f"you used t^{power}; for relative degree rho = {rho} the input reaches x1 through "
-                                   f"{rho} integrators, so the response starts as k u t^{rho}/{rho}!.")
+                                   f"{rho} integrators, so the response starts as k_p u t^{rho}/{rho}!.")
                 return False, f"the power is right; divide by {rho}! = {math.factorial(rho)} (the integrators' factorial)."
-    return False, f"evaluate k u T^rho / rho! with k = {k:g}, u = {u:g}, T = {T:g} s and rho = {rho}."
+    return False, f"evaluate k_p u T^rho / rho! with k_p = {k:g}, u = {u:g}, T = {T:g} s and rho = {rho}."
 
 
 def solve_bench_leading_term():
@@ -204,11 +215,14 @@ def _check_weakest_gain(answer):
         return True, (f"the gain must be at least {right:g}: once settled, u = a_1 x1 / b_p = 1 / b_p, which reaches "
                       f"u_max = 5 at b_p = {right:g}; below it the monitor must trip however well the loop tracks.")
     if _close(value, 1.0 / right, rtol=1e-3):
-        return False, "inverted: u = a_1 x1 / b_p grows as b_p shrinks, so the limit is a smallest b_p, u_max gives 1/u_max."
+        return False, ("that is u_max itself, not a gain: the settled u = a_1 x1 / b_p grows as b_p shrinks, so solve "
+                       "a_1 x1 / b_p <= u_max for the smallest b_p.")
     if value < 0:
         return False, "the plant is in B+ (b_p > 0): give the smallest positive gain."
     if _close(value, 0.1, rtol=1e-3):
         return False, "the gain 0.1 is the run that trips (it needs u near 10); the limit lies above it."
+    if value > 1.0:
+        return False, "far too strong to be the limit: a smaller gain still keeps the settled u within u_max."
     return False, "at steady state x = (1, 0): the plant's last row gives 0 = -a_1 x1 + b_p u; require |u| <= u_max."
 
 
@@ -259,6 +273,13 @@ def _check_frozen_eigenvalues(answer):
         return verdict_right
     if _close(value, m.fixed_gain_eigenvalues(FROZEN_AP, -FROZEN_BP, FROZEN_THETA_X), rtol=0, atol=FROZEN_ATOL):
         return False, "you used b_p = +2, the plant before the rewiring; after the flip the plant has b_p = -2."
+    if np.all(value.imag == 0) and _close(np.sort(np.abs(value.real)), np.sort(np.abs([right[0].real, right[0].imag])),
+                                          rtol=0, atol=FROZEN_ATOL):
+        return False, ("those look like the real and the imaginary part of one eigenvalue: give the two eigenvalues "
+                       "as complex numbers (written a + bj in Python).")
+    last_row = np.array([-FROZEN_AP[0] + FROZEN_BP * FROZEN_THETA_X[0], -FROZEN_AP[1] + FROZEN_BP * FROZEN_THETA_X[1]])
+    if np.all(value.imag == 0) and _close(np.sort(value.real), np.sort(last_row), rtol=0, atol=FROZEN_ATOL):
+        return False, "that is the last row of A_p + b_p b0 theta_x^T; the task asks for the eigenvalues of that matrix."
     open_loop = np.sort_complex(np.linalg.eigvals(companion_matrix(FROZEN_AP)).astype(complex))
     if _close(value, open_loop, rtol=0, atol=FROZEN_ATOL):
         return False, "these are the open-loop eigenvalues of A_p; add the feedback b_p b0 theta_x^T."

@@ -700,7 +700,7 @@ def bench_polarity_test(spec: LoopSpec | None = None, *, u_test: float = 0.1, du
        read the sensor;
     2. *input*: from rest, apply the constant ``u_test`` for ``duration`` seconds, open loop, and
        read ``x_1`` through the sensor. For the canonical plant (relative degree ``n``) the response
-       starts as ``k u t^n / n!`` with ``k`` the apparent gain, so its sign gives the direction.
+       starts as ``k_p u t^n / n!`` with ``k_p`` the apparent gain, so its sign gives the direction.
 
     The plant response is computed exactly (matrix exponential of the plant with its input).
 
@@ -754,7 +754,7 @@ def bench_polarity_test(spec: LoopSpec | None = None, *, u_test: float = 0.1, du
     ratio = x1[-1] / (gain * u * T ** n / math.factorial(n))
     if not (1.0 / BENCH_TOLERANCE <= ratio <= BENCH_TOLERANCE):
         raise MRACInputError("duration", f"{T:g} s is too long for this plant: at its end the response is {ratio:.3g} "
-                                         f"times its initial-direction term k u t^{n}/{n}!, so its sign may not show "
+                                         f"times its initial-direction term k_p u t^{n}/{n}!, so its sign may not show "
                                          "the control direction; use a shorter duration")
     return BenchTest(t, y, expected, u, spec.b_p, spec.sign_b, d, sensor * d)
 
@@ -777,6 +777,7 @@ def plot_bench(ax, tests, *, expected: bool = True):
         first = next(iter(tests.values()))
         lines += ax.plot(first.t * 1e3, first.expected, "k--", lw=1.2, label=r"$k_p u\,t^\rho/\rho!$ (documented)")
     ax.axhline(0.0, color="grey", lw=0.8)
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3), useMathText=True)  # 2.5e-4 as 2.5 x 10^-4
     ax.set_xlabel("time since the test input t (ms)")
     ax.set_ylabel("measured $x_1$ (state units)")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
