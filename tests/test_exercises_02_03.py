@@ -39,22 +39,28 @@ def loop_by_loop_rhs(z, r, p):
 
 
 RIGHT = {
-    "matching_rows": [[4], 4, (4,), np.array([4])],
+    "matching_rows": [[4], 4, (4,), np.array([4]), [[4]]],
     "matching_new_plant": [[12.0, 10.0, -18.0], (12, 10, -18), ex02.new_plant_theta_star()],
     "error_model_rate": [[-0.2, -0.32], np.array([-0.2, -0.32]) + 1e-9],
     "closed_loop_rhs": [package_rhs, loop_by_loop_rhs],
     "unmatchable_entries": [[(1, 1)], (1, 1), [[1, 1]], np.array([[1, 1]])],
-    "barbalat_conditions": [{"A", "B", "C"}, ["a", "b", "c"], "A, B, C", ("C", "B", "A")],
+    "barbalat_conditions": [{"A", "B", "C"}, ["a", "b", "c"], "A, B, C", ("C", "B", "A"), "ABC"],
     "V_dot_derivation": ["-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
                          "-eQe/2 + sigma_e*theta_tilde_omega*(b_p - Abs(b_p)*sign(b_p))",
                          "-1/2*e'Qe + b_p*sigma_e*theta_tilde'omega - |b_p|*s_b*sigma_e*theta_tilde'omega",
-                         "-0.5*eQe", "-eQe/2", "  -eQe / 2  "],
-    "V_value": [0.289375, np.float64(0.289375), np.array(0.289375), 0.2894],
+                         # as a student types it: spaces for products, the notebook's symbols, a copied minus sign
+                         "-1/2 e'Qe + b_p sigma_e theta_tilde'omega - |b_p| s_b sigma_e theta_tilde'omega",
+                         "V_dot = -0.5 e^T Q e + (b_p - abs(b_p) sign(b_p)) sigma_e theta_tilde^T omega;",
+                         "\u2212eQe/2 + b_p*sigma_e*theta_tilde_omega \u2212 abs_b_p*s_b*sigma_e*theta_tilde_omega",
+                         "sigma_e*theta_tilde_omega*b_p - eQe/2 - s_b*abs_b_p*theta_tilde_omega*sigma_e"],
+    "V_value": [0.289375, np.float64(0.289375), np.array(0.289375), 0.2894, [0.289375], "0.2894"],
     "P_by_hand": [[[7 / 4, 1 / 4], [1 / 4, 3 / 16]], np.array([[1.75, 0.25], [0.25, 0.1875]]),
-                  [[1.75, 0.25], [0.25, 0.18749]]],
+                  [[1.75, 0.25], [0.25, 0.18749]], [1.75, 0.25, 0.25, 0.1875]],
     "sigma_e_coefficients": [[0.25, 0.1875], (1 / 4, 3 / 16)],
-    "gamma_hundredfold": [{"settling": "same", "peak_u": "larger"}, {"settling": "About the same", "peak_u": "more"}],
-    "failed_hypothesis": [{"a": 3, "b": 4, "c": 5, "d": 1, "e": 2}, {"a": 3.0, "b": "4", "c": 5, "d": 1, "e": 2}],
+    "gamma_hundredfold": [{"settling": "same", "peak_u": "larger"}, {"settling": "About the same", "peak_u": "more"},
+                          {"settling": "stays the same", "peak_u": "increases"}],
+    "failed_hypothesis": [{"a": 3, "b": 4, "c": 5, "d": 1, "e": 2}, {"a": 3.0, "b": "4", "c": 5, "d": 1, "e": 2},
+                          {"A": "(3)", "B": "hypothesis 4", "C": "H5", "D": 1, "E": 2}],
 }
 
 
@@ -99,6 +105,7 @@ WRONG = [
     ("V_value", -0.289375, "V cannot be negative"),
     ("V_value", -5.0, "V cannot be negative"),
     ("V_value", 0.0, "neither is zero"),
+    ("V_value", 2.89375, "decimal point has slipped"),
     ("V_dot_derivation", "-eQe + b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
      "factor 1/2 is missing"),
     ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega + abs_b_p*s_b*sigma_e*theta_tilde_omega",
@@ -112,6 +119,23 @@ WRONG = [
      "weights the parameter part by |b_p|, not b_p"),
     ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*sigma_e*theta_tilde_omega",
      "s_b is missing"),
+    # right after s_b = sgn b_p, wrong as a derivation: two slips that cancel, or the line after the cancellation
+    ("V_dot_derivation", "-eQe/2 - b_p*sigma_e*theta_tilde_omega + abs_b_p*s_b*sigma_e*theta_tilde_omega",
+     "two slips cancel each other"),
+    ("V_dot_derivation", "-eQe/2", "where the derivation ends"),
+    ("V_dot_derivation", "-0.5*eQe", "line before it"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega - b_p*sigma_e*theta_tilde_omega",
+     "where the derivation ends"),
+    ("V_dot_derivation", "-eQe/2 + abs_b_p*s_b*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
+     "where the derivation ends"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega/2",
+     "not 1/2 times it"),
+    ("V_dot_derivation", "-eQe/2 + 2*b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega",
+     "not 2 times it"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega - s_b*sigma_e*theta_tilde_omega",
+     "carries no gain"),
+    ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e",
+     "-abs_b_p*s_b*sigma_e: terms V_dot does not have"),
     ("V_dot_derivation", "eQe/2", "wrong sign"),
     ("V_dot_derivation", "-eQe/2 - abs_b_p*s_b*sigma_e*theta_tilde_omega", "term b_p sigma_e theta_tilde'omega is missing"),
     ("V_dot_derivation", "-eQe/2 + b_p*sigma_e*theta_tilde_omega", "parameter part is missing"),
@@ -129,10 +153,19 @@ WRONG = [
     ("P_by_hand", [[1.75, 0.5], [0.0, 0.1875]], "the diagonal is right; P must be symmetric"),
     ("P_by_hand", [[1.0, 0.3], [0.3, 1.0]], "should be zero"),
     ("P_by_hand", [[1.75, 0.25], [0.25, 0.188]], "rounded too coarsely"),
+    ("P_by_hand", [[-1.75, -0.25], [-0.25, -0.1875]], "every sign is flipped"),
+    ("P_by_hand", [[0.1875, 0.25], [0.25, 1.75]], "p11 and p22 are swapped"),
+    ("P_by_hand", [[0.875, 0.125], [0.125, 0.09375]], "0.5 times the solution"),
+    ("P_by_hand", [[0.0, 0.0], [0.0, 0.0]], "should be zero"),
     ("V_value", 0.29, "4 significant"),
     ("sigma_e_coefficients", [1.75, 0.25], "first column"),
     ("sigma_e_coefficients", [0.125, 0.15625], "Q = I"),
     ("sigma_e_coefficients", [-1.0, 1.125], "other convention"),
+    ("sigma_e_coefficients", [0.1875, 0.25], "wrong order"),
+    ("sigma_e_coefficients", [0.25, 0.19], "rounded too coarsely"),
+    ("matching_new_plant", [3.0, 2.5, -4.5], "multiplied by b_p"),
+    ("error_model_rate", [-0.32, -0.2], "wrong order"),
+    ("matching_rows", [], "the list is empty"),
     ("gamma_hundredfold", {"settling": "shorter", "peak_u": "larger"}, "does not fall steadily"),
     ("gamma_hundredfold", {"settling": "same", "peak_u": "smaller"}, "peak |u| grows"),
     ("failed_hypothesis", {"a": 3, "b": 5, "c": 4, "d": 1, "e": 2}, "3 of 5 right"),
@@ -167,6 +200,24 @@ def test_wrong_answers_say_what_is_wrong(name, answer, words):
     verdict = ml.exercises.check(name, answer)
     assert verdict.correct is False
     assert words.lower() in verdict.message.lower(), verdict.message  # the verdict capitalises its first word
+
+
+def test_the_closed_loop_checker_meets_a_student_halfway():
+    def three_parts(z, r, p):            # returns [x_dot, x_m_dot, theta_hat_dot] without concatenating
+        dz, n = package_rhs(z, r, p), p.A_p.shape[0]
+        return [dz[:n], dz[n:2 * n], dz[2 * n:]]
+
+    assert ml.exercises.check("closed_loop_rhs", three_parts).correct
+
+    def second_order_only(z, r, p):      # slices z as if n were 2
+        x, x_m, th = z[:2], z[2:4], z[4:]
+        return package_rhs(np.concatenate([x, x_m, th]), r, p) if len(z) == 7 else np.concatenate(
+            [p.A_p @ x, x_m, th])
+
+    verdict = ml.exercises.check("closed_loop_rhs", second_order_only)
+    assert verdict.correct is False and "assume n = 2" in verdict.message, verdict.message
+    verdict = ml.exercises.check("closed_loop_rhs", lambda z, r, p: None)
+    assert verdict.correct is False and "returned nothing" in verdict.message, verdict.message
 
 
 def test_a_right_hand_side_that_breaks_is_reported_in_words():
@@ -241,12 +292,16 @@ def test_the_gamma_exercise_measures_what_its_prompt_says():
     assert ex03.settling_time(res, threshold=1e-12) == float("inf")
 
 
-def test_the_V_dot_checker_reads_the_answer_for_both_signs_of_the_gain():
+def test_the_V_dot_checker_reads_the_answer_for_both_signs_of_the_gain_and_of_the_law():
     # a slip that is invisible for b_p > 0 (|b_p| where b_p belongs) is caught: the checker tries b_p < 0 too
     slip = "-eQe/2 + abs_b_p*sigma_e*theta_tilde_omega - abs_b_p*s_b*sigma_e*theta_tilde_omega"
-    parts, _, _ = ex03._v_dot_parts(slip)
-    assert parts[1][1] == 0 and parts[-1][1] == 2, parts
+    assert ex03._v_dot_analysis(slip)["mix"] == (1, 0, -1, 0)
     assert not ml.exercises.check("V_dot_derivation", slip).correct
+    # two slips that cancel once s_b = sgn b_p are caught by trying the law's other sign (the lesson's section 6)
+    both = "-eQe/2 - b_p*sigma_e*theta_tilde_omega + abs_b_p*s_b*sigma_e*theta_tilde_omega"
+    assert ex03._v_dot_analysis(both)["mix"] == (0, -1, 1, 0)
+    right = ex03.V_dot_derivation_solution()
+    assert ex03._v_dot_analysis(right)["mix"] == ex03._RIGHT_MIX == (0, 1, -1, 0)
 
 
 def test_the_V_dot_checker_takes_a_sympy_expression():
@@ -263,7 +318,7 @@ def test_the_V_dot_checker_takes_a_sympy_expression():
     ("(" * 300 + "eQe" + ")" * 300, "characters long"),
     ("9**9**9", "small whole ones"),
     ("(eQe + sigma_e)**4**4", "small whole ones"),
-    ("(eQe + sigma_e + b_p)**4 * (eQe + s_b)**2", "far more factors"),
+    ("(eQe + sigma_e + b_p)**4 * (eQe + s_b)**4", "far more factors"),
     ("1/(eQe - eQe)", "divide by numbers only"),
     ("1e400", "far too large"),
     ("__import__('os').system('true')", "functions"),

@@ -45,6 +45,8 @@ def _whole_numbers(answer, what: str) -> list[int]:
         arr = np.atleast_1d(np.asarray(answer, dtype=float))
     except (TypeError, ValueError):
         raise ValueError(f"give {what} as a flat list of whole numbers, e.g. [1, 2]") from None
+    if arr.ndim == 2 and 1 in arr.shape:
+        arr = arr.ravel()            # [[4]] or a column: the same list
     if arr.ndim != 1 or not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
         raise ValueError(f"give {what} as whole numbers, e.g. [1, 2]")
     return sorted({int(v) for v in arr})
@@ -58,6 +60,8 @@ ROWS_ORDER = 4
 
 def _check_matching_rows(answer):
     rows = _whole_numbers(answer, "the row numbers")
+    if not rows:
+        raise ValueError("the list is empty: give the numbers of the rows theta_x can change, e.g. [1, 2]")
     b0 = input_vector(ROWS_ORDER)
     changed = sorted(int(i) + 1 for i in np.flatnonzero(b0))          # the rows where b0 is not zero
     if rows == changed:
@@ -116,6 +120,9 @@ def _check_matching_new_plant(answer):
                        "itself, which is negative here")
     if _close(theta, star * b_p):
         return False, "these are b_p theta*: divide by b_p = -0.5 to get theta*"
+    if _close(theta, star * b_p * b_p):
+        return False, ("you multiplied by b_p = -0.5 where the matching equations divide by it: b_p theta_xi* = "
+                       "a_i - a_mi gives theta_xi* = (a_i - a_mi) / b_p")
     if _close(theta[:2], -star[:2]) and _close(theta[2], star[2]):
         return False, ("your theta_r* is right; theta_x* has the wrong sign: the last row gives -a_i + b_p theta_xi* = "
                        "-a_mi, so theta_xi* = (a_i - a_mi) / b_p (not a_mi - a_i)")
@@ -184,6 +191,8 @@ def _check_error_model_rate(answer):
         return False, "the parameter-error channel is multiplied by b_p = 2"
     if _close(e_dot, -A_m @ e + b_p * b0 * float(np.dot(np.subtract(p["theta_hat"], loop.theta_star), omega))):
         return False, "the tracking error is e = x - x_m (plant minus model); you used x_m - x"
+    if _close(e_dot[::-1], right):
+        return False, "the numbers are right but in the wrong order: [e1_dot, e2_dot]"
     if _close(e_dot[0], right[0]):
         return False, "your e1_dot is right; in e2_dot combine -4 e1 - 4 e2 with b_p theta_tilde^T omega"
     return False, ("first e = x - x_m, theta_tilde = theta_hat - theta*, omega = [x; r], then "
@@ -286,7 +295,16 @@ def _rhs_mismatch(f, rng):
             try:
                 returned = f(z.copy(), r, p)
             except Exception as exc:  # the reader's function: say where it stopped, in words
-                raise ValueError(f"your function stopped when called for {description}: {exc}") from None
+                assumed = (" Did your code assume n = 2? Take n = p.A_p.shape[0] and slice z with it."
+                           if loop.order != 2 else "")
+                raise ValueError(f"your function stopped when called for {description}: "
+                                 f"{str(exc).rstrip('.')}.{assumed}") from None
+            if returned is None:
+                raise ValueError("your function returned nothing (None): end it with "
+                                 "return np.concatenate([x_dot, x_m_dot, theta_hat_dot])")
+            if isinstance(returned, (list, tuple)) and len(returned) == 3 and all(np.ndim(part) == 1
+                                                                                 for part in returned):
+                returned = np.concatenate([np.asarray(part, dtype=float) for part in returned])  # the three parts
             got = _numbers(returned, (m,), f"z_dot for {description} as {m} numbers (3n + 1 with n = "
                                            f"{loop.order})")
             if _close(got, expected, 1e-9):
@@ -298,7 +316,8 @@ def _rhs_mismatch(f, rng):
             wrong = [name for name, sl in (("x_dot", slice(0, n)), ("x_m_dot", slice(n, 2 * n)),
                                            ("theta_hat_dot", slice(2 * n, m)))
                      if not _close(got[sl], expected[sl], 1e-9)]
-            return description, (f"{' and '.join(wrong)} differ from the package's at z = "
+            return description, (f"{' and '.join(wrong)} {'differ' if len(wrong) > 1 else 'differs'} from the "
+                                 "package's at z = "
                                  f"{np.round(z, 3).tolist()}, r = {r:.3f}")
     return None
 

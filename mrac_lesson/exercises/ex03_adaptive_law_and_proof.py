@@ -2,7 +2,7 @@
 
 * ``barbalat_conditions`` (recall): the three facts the lesson's Barbalat argument uses to give ``e -> 0``;
 * ``V_dot_derivation`` (apply): ``V_dot`` derived by the reader, as a formula in named scalars, checked
-  symbolically for both signs of ``b_p`` (sympy, with the work bounded);
+  symbolically for both signs of ``b_p`` and of the sign in the law (sympy, with the work bounded);
 * ``V_value`` (apply): ``V`` for a given ``e`` and ``theta_tilde`` with a negative gain;
 * ``P_by_hand`` (apply): ``P`` for ``Q = diag(2, 1)`` and the lesson's ``A_m``;
 * ``sigma_e_coefficients`` (apply): the coefficients of ``sigma_e = e^T P b0`` for that ``P``;
@@ -65,7 +65,10 @@ _BARBALAT_WHY = {
 
 def _check_barbalat(answer):
     if isinstance(answer, (str, bytes)):
-        letters = {word.upper() for word in re.findall(r"[A-Za-z]+", str(answer))}
+        words = re.findall(r"[A-Za-z]+", answer.decode() if isinstance(answer, bytes) else answer)
+        letters = set()
+        for word in words:   # "ABC", in the options' capitals, is three letters; any other word is one answer
+            letters |= set(word) if set(word) <= set(BARBALAT_OPTIONS) else {word.upper()}
     else:
         try:
             letters = {str(item).strip().upper() for item in answer}
@@ -112,34 +115,93 @@ V_DOT_SYMBOLS = {
     "theta_tilde_omega": "theta_tilde'omega",
     "b_p": "the plant's gain",
     "abs_b_p": "|b_p|, also written abs(b_p)",
-    "s_b": "sgn(b_p), also written sign(b_p)",
+    "s_b": "the sign in the law, sgn(b_p), also written sign(b_p)",
 }
 #: Bounds on what the checker reads, so that any answer gets its verdict at once.
 V_DOT_MAX_CHARS = 400
 V_DOT_MAX_NODES = 160
-V_DOT_MAX_DEGREE = 4
+V_DOT_MAX_DEGREE = 6
 V_DOT_MAX_CONSTANT = 1e6
+
+#: Characters a formula copied from rendered mathematics may hold, read as Python's.
+_TYPESET = {"\u2212": "-", "\u2013": "-", "\u00b7": "*", "\u22c5": "*", "\u00d7": "*", "\u00bd": "(1/2)"}
+#: The notebook's own ways of writing the scalars (e'Qe, e^T Q e, theta_tilde'omega, |b_p|), read as their names.
+_WRITTEN = (
+    (re.compile(r"\be\s*(?:\^\s*T|'|\u1d40)\s*Q\s*e\b"), "eQe"),
+    (re.compile(r"\btheta_tilde\s*(?:\^\s*T|'|\u1d40)\s*omega\b"), "theta_tilde_omega"),
+    (re.compile(r"\|\s*b_p\s*\|"), "abs_b_p"),
+)
+#: "V_dot = ..." in front of the formula, and a ";" after it, are not part of it.
+_LEFT_SIDE = re.compile(r"^\s*(?:V_dot|Vdot|V_dot\(t\)|dV/dt|dVdt)\s*=\s*")
+_FUNCTIONS = {"abs", "Abs", "sign", "sgn"}
+
+
+def _explicit_products(text: str) -> str:
+    """``text`` with a ``*`` between factors written side by side (``-1/2 eQe``, ``b_p sigma_e``, ``2b_p``, ``(a)b``).
+
+    A name directly before a parenthesis is a call (``abs(b_p)``), left for the parser to judge, as is anything
+    Python would not tokenize.
+    """
+    import io
+    import keyword
+    import tokenize
+
+    if "\n" in text:
+        return text
+    try:
+        tokens = [t for t in tokenize.generate_tokens(io.StringIO(text).readline)
+                  if t.type not in (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER, tokenize.INDENT,
+                                    tokenize.DEDENT)]
+    except (tokenize.TokenError, SyntaxError, IndentationError):
+        return text
+
+    def ends_factor(t):
+        return (t.type == tokenize.NAME and not keyword.iskeyword(t.string)) or t.type == tokenize.NUMBER \
+            or t.string == ")"
+
+    def starts_factor(t):
+        return (t.type == tokenize.NAME and not keyword.iskeyword(t.string)) or t.type == tokenize.NUMBER \
+            or t.string == "("
+
+    def product(left, right):
+        if not (ends_factor(left) and starts_factor(right)):
+            return False
+        if left.type == tokenize.NAME and right.string == "(":   # a call, unless a space parts a factor from it
+            return left.end[1] < right.start[1] and left.string not in _FUNCTIONS
+        return left.end[1] < right.start[1] or left.type != tokenize.NAME   # "b_p s_b"; "2b_p", "(a)b"
+
+    out, last = [], 0
+    for left, right in zip(tokens, tokens[1:]):
+        if product(left, right):
+            out.append(text[last:left.end[1]] + "*")
+            last = left.end[1]
+    out.append(text[last:])
+    return "".join(out)
 
 
 def _read_v_dot(answer):
     """The reader's ``V_dot`` as a syntax tree of allowed pieces only (names, numbers, + - * / and small powers).
 
     Nothing is evaluated: the text is parsed by :mod:`ast` and every node is checked, so a huge power or an
-    unknown name gets words, not a long computation.
+    unknown name gets words, not a long computation. Written as a student writes it (``-1/2 e'Qe + ...``,
+    a minus sign copied from the rendered notebook, ``V_dot = ...``) it is read as the formula meant.
     """
     if isinstance(answer, (bool, type(None))) or not isinstance(answer, (str, int, float)) and \
             type(answer).__module__.split(".")[0] != "sympy":
         raise ValueError("give V_dot as text, a formula in " + ", ".join(V_DOT_SYMBOLS)
                          + ", e.g. \"2*eQe - b_p*sigma_e\"")
     text = str(answer).strip()
-    for written, name in (("e'Qe", "eQe"), ("e^TQe", "eQe"), ("theta_tilde'omega", "theta_tilde_omega"),
-                          ("|b_p|", "abs_b_p")):
-        text = text.replace(written, name)  # the notebook's own way of writing them, read as the names
-    if not text:
-        raise ValueError("the formula is empty")
     if len(text) > V_DOT_MAX_CHARS:
         raise ValueError(f"the formula is {len(text)} characters long; V_dot fits in well under "
                          f"{V_DOT_MAX_CHARS}: simplify it")
+    for typeset, python in _TYPESET.items():
+        text = text.replace(typeset, python)
+    for written, name in _WRITTEN:
+        text = written.sub(name, text)
+    text = _LEFT_SIDE.sub("", text).rstrip().rstrip(";").strip()
+    if not text:
+        raise ValueError("the formula is empty")
+    text = _explicit_products(text)
     try:
         tree = ast.parse(text.replace("^", "**"), mode="eval")
     except (SyntaxError, ValueError, MemoryError, RecursionError):
@@ -212,11 +274,24 @@ def _v_dot_expression(node, names):
     return value
 
 
-def _v_dot_parts(answer):
-    """The reader's ``V_dot`` minus ``-1/2 e'Qe``, for ``b_p > 0`` and ``b_p < 0``: ``{sign: (c_eQe, c_mix, rest)}``.
+#: Where the mixed terms of a reader's V_dot stand, as a function of the plant's sign s = sgn(b_p) and the sign
+#: s_hat written in the law (s_b in the reader's formula): coefficient of sigma_e theta_tilde'omega, over |b_p|,
+#: = A + B s + C s_hat + D s s_hat. The derivation gives B = 1 (the error model's +b_p), C = -1 (the law's
+#: -|b_p| s_b), A = D = 0; with s_hat = s the two cancel. Trying s_hat = -s as well (the lesson's section 6)
+#: tells apart a line that cancels for the right reason from two slips that cancel each other.
+_RIGHT_MIX = (0, 1, -1, 0)
 
-    ``b_p = s |b_p|`` and ``s_b = s`` are substituted for ``s = +1`` and ``s = -1``; what is left is split into
-    a multiple of ``e'Qe``, a multiple (in ``|b_p|``) of ``sigma_e theta_tilde'omega``, and the rest.
+
+def _v_dot_analysis(answer):
+    """The reader's ``V_dot`` taken apart: its ``e'Qe`` coefficients, its mixed-term coordinates, its stray terms.
+
+    Returns
+    -------
+    dict
+        ``eQe``: the coefficient of ``e'Qe`` for each ``(s, s_hat)`` of {+1, -1}^2 (``b_p = s |b_p|``,
+        ``s_b = s_hat`` substituted); ``mix``: ``(A, B, C, D)`` as in ``_RIGHT_MIX``, or ``None`` when a mixed
+        term carries no gain; ``stray``: the terms that are neither a multiple of ``e'Qe`` nor of
+        ``sigma_e theta_tilde'omega``, as written; ``used``: the reader's symbols; ``names``.
     """
     import sympy as sp
 
@@ -224,82 +299,142 @@ def _v_dot_parts(answer):
     m = sp.Symbol("abs_b_p", positive=True)
     b_p, s_b = sp.symbols("b_p s_b", real=True)
     names = {"eQe": eQe, "sigma_e": sigma, "theta_tilde_omega": tw, "b_p": b_p, "abs_b_p": m, "s_b": s_b}
+    signals = {eQe, sigma, tw}
     expression = _v_dot_expression(_read_v_dot(answer), names)
-    out = {}
-    for s in (1, -1):
-        gap = sp.expand(expression.subs({b_p: s * m, s_b: s}, simultaneous=True) + eQe / 2)
-        c_eQe, c_mix, rest = sp.Integer(0), sp.Integer(0), sp.Integer(0)
-        for term in sp.Add.make_args(gap):
-            if not (term / eQe).free_symbols & {eQe, sigma, tw}:
+
+    def split(expr):
+        c_eQe, c_mix, stray = sp.Integer(0), sp.Integer(0), []
+        for term in sp.Add.make_args(sp.expand(expr)):
+            if not (term / eQe).free_symbols & signals:
                 c_eQe += term / eQe
-            elif not (term / (sigma * tw)).free_symbols & {eQe, sigma, tw}:
+            elif not (term / (sigma * tw)).free_symbols & signals:
                 c_mix += term / (sigma * tw)
-            else:
-                rest += term
-        out[s] = (sp.expand(c_eQe), sp.expand(c_mix / m), rest)
-    return out, expression.free_symbols, names
+            elif term != 0:
+                stray.append(term)
+        return sp.expand(c_eQe), sp.expand(c_mix), stray
+
+    stray = split(expression)[2]
+    coefficients, mixed = {}, {}
+    for s in (1, -1):
+        for s_hat in (1, -1):
+            c_eQe, c_mix, _ = split(expression.subs({b_p: s * m, s_b: s_hat}, simultaneous=True))
+            coefficients[s, s_hat] = c_eQe
+            mixed[s, s_hat] = sp.expand(c_mix / m)
+    if any(value.free_symbols for value in mixed.values()):
+        mix = None
+    else:
+        f = {key: sp.nsimplify(value) for key, value in mixed.items()}
+        mix = tuple(sp.Rational(sum(f[s, h] * w(s, h) for s in (1, -1) for h in (1, -1)), 4)
+                    for w in (lambda s, h: 1, lambda s, h: s, lambda s, h: h, lambda s, h: s * h))
+    return dict(eQe=coefficients, mix=mix, stray=stray, used=expression.free_symbols, names=names)
 
 
-_MIX_SLIPS = {
-    # (mixed-term coefficient / |b_p| for b_p > 0, for b_p < 0): what the reader did
-    (2, -2): ("your two mixed terms add up to 2 b_p sigma_e theta_tilde'omega instead of cancelling: the law has a "
-              "minus sign, theta_hat_dot = -s_b Gamma omega sigma_e, so the parameter part is "
-              "-|b_p| s_b sigma_e theta_tilde'omega"),
-    (-2, 2): ("the sign of the error model's term is off: e_dot = A_m e + b_p b0 theta_tilde'omega puts "
-              "+b_p sigma_e theta_tilde'omega into e'P e_dot"),
-    (0, 2): ("your mixed terms cancel only for a positive gain: the error model carries b_p itself (the plant "
-             "multiplies u by b_p), not |b_p|; the magnitude |b_p| enters only through V"),
-    (-1, 1): ("the error model's term b_p sigma_e theta_tilde'omega is missing: insert e_dot = A_m e + "
-              "b_p b0 theta_tilde'omega into e'P e_dot"),
-    (1, -1): ("the parameter part is missing: d/dt of 1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde is "
-              "|b_p| theta_tilde' Gamma^-1 theta_hat_dot, with the law inserted"),
-}
-_WITHOUT_S_B = ("your mixed terms cancel only for a positive gain: the law's sign s_b is missing; the parameter "
+_CANCELLED = ("-1/2 e'Qe is right, and it is where the derivation ends. Now write the line before it, with the two "
+              "mixed terms still apart (one from the error model, one from the law): that line shows where s_b is "
+              "used")
+_WRONG_SIGN_LEFT = ("your mixed terms add up to 2 b_p sigma_e theta_tilde'omega instead of cancelling: that is what "
+                    "a law of the wrong sign leaves (notebook 4). With the law's -s_b they cancel: write both, "
+                    "+b_p sigma_e theta_tilde'omega from the error model and -|b_p| s_b sigma_e theta_tilde'omega "
+                    "from the law")
+
+
+def _error_model_term(A, B) -> str | None:
+    """What is wrong with the error model's mixed term (coordinate ``B``, expected 1), or None."""
+    import sympy as sp
+
+    half = sp.Rational(1, 2)
+    if B == 1:
+        return None
+    if B == 0 and A == 1:
+        return ("your mixed terms cancel only for a positive gain: the error model carries b_p itself (the plant "
+                "multiplies u by b_p), not |b_p|; the magnitude |b_p| enters only through V")
+    if B == 0:
+        return ("the error model's term b_p sigma_e theta_tilde'omega is missing: insert e_dot = A_m e + "
+                "b_p b0 theta_tilde'omega into e'P e_dot")
+    if B == -1:
+        return ("the sign of the error model's term is off: e_dot = A_m e + b_p b0 theta_tilde'omega puts "
+                "+b_p sigma_e theta_tilde'omega into e'P e_dot")
+    if B in (2, half):
+        return (f"the error model's term is b_p sigma_e theta_tilde'omega, not {B} times it: d/dt 1/2 e'Pe = "
+                "e'P e_dot (both factors e are differentiated, and the 2 cancels the 1/2)")
+    return f"the error model's term should be +b_p sigma_e theta_tilde'omega; yours is {B} times that"
+
+
+def _law_term(A, C, D) -> str | None:
+    """What is wrong with the law's mixed term (coordinate ``C``, expected -1), or None."""
+    import sympy as sp
+
+    half = sp.Rational(1, 2)
+    if C == -1:
+        return None
+    if C == 0 and D == -1:
+        return ("your mixed terms cancel only for a positive gain: V weights the parameter part by |b_p|, not b_p "
+                "(with b_p < 0 that V would not be positive), so the parameter part is -|b_p| s_b sigma_e "
+                "theta_tilde'omega")
+    if C == 0 and A == -1:
+        return ("your mixed terms cancel only for a positive gain: the law's sign s_b is missing; the parameter "
                 "part is -|b_p| s_b sigma_e theta_tilde'omega")
-_B_P_IN_V = ("your mixed terms cancel only for a positive gain: V weights the parameter part by |b_p|, not b_p "
-             "(with b_p < 0 that V would not be positive), so the parameter part is -|b_p| s_b sigma_e "
-             "theta_tilde'omega")
+    if C == 0:
+        return ("the parameter part is missing: d/dt of 1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde is "
+                "|b_p| theta_tilde' Gamma^-1 theta_hat_dot, with the law inserted")
+    if C == 1:
+        return ("the law has a minus sign, theta_hat_dot = -s_b Gamma omega sigma_e, so the parameter part is "
+                "-|b_p| s_b sigma_e theta_tilde'omega")
+    if C in (-2, -half):
+        return (f"the parameter part is -|b_p| s_b sigma_e theta_tilde'omega, not {-C} times it: d/dt 1/2 "
+                "theta_tilde' Gamma^-1 theta_tilde = theta_tilde' Gamma^-1 theta_hat_dot, and Gamma^-1 Gamma = I")
+    return f"the law's term should be -|b_p| s_b sigma_e theta_tilde'omega; yours is {-C} times that"
 
 
 def _check_V_dot(answer):
     import sympy as sp
 
-    parts, used, names = _v_dot_parts(answer)
-    (e_plus, m_plus, r_plus), (e_minus, m_minus, r_minus) = parts[1], parts[-1]
+    found = _v_dot_analysis(answer)
+    names, used = found["names"], found["used"]
     problems = []
-    if r_plus != 0 or r_minus != 0:
-        problems.append("it has terms V_dot does not have (V_dot is a multiple of e'Qe plus multiples of "
-                        "sigma_e theta_tilde'omega)")
-    if e_plus != e_minus or not e_plus.is_number:
+    if found["stray"]:
+        shown = ", ".join(str(term) for term in found["stray"][:3])
+        problems.append(f"{shown}: terms V_dot does not have; each of its terms is a number times e'Qe, or a gain "
+                        "(b_p, |b_p|, s_b) times sigma_e*theta_tilde_omega")
+    values = set(found["eQe"].values())
+    k = next(iter(values))                                      # the reader's coefficient of e'Qe
+    if len(values) > 1 or not k.is_number:
         problems.append("the dissipation term is -1/2 e'Qe: a fixed number times e'Qe, with no b_p, |b_p| or s_b "
                         "in it")
-    elif e_plus == sp.Rational(-1, 2):
+    elif k == -1:
         problems.append("the factor 1/2 is missing: d/dt 1/2 e'Pe = e'P e_dot, and e'P A_m e = "
                         "1/2 e'(A_m'P + P A_m)e = -1/2 e'Qe")
-    elif e_plus == 1:
+    elif k == sp.Rational(1, 2):
         problems.append("the dissipation term has the wrong sign: A_m'P + P A_m = -Q, so it is -1/2 e'Qe")
-    elif e_plus == sp.Rational(1, 2):
+    elif k == 0:
         problems.append("there is no e'Qe term: the tracking part gives the dissipation term -1/2 e'Qe")
-    elif e_plus != 0:
-        problems.append(f"the dissipation term should be -1/2 e'Qe; yours is {e_plus - sp.Rational(1, 2)} e'Qe")
-    key = (m_plus, m_minus)
-    if key != (0, 0):
-        if key == (0, -2):
-            problems.append(_B_P_IN_V if names["s_b"] in used else _WITHOUT_S_B)
-        elif all(k.is_number for k in key) and (int(m_plus), int(m_minus)) == key and \
-                (int(m_plus), int(m_minus)) in _MIX_SLIPS:
-            problems.append(_MIX_SLIPS[(int(m_plus), int(m_minus))])
+    elif k != sp.Rational(-1, 2):
+        problems.append(f"the dissipation term should be -1/2 e'Qe; yours is {k} e'Qe")
+    mix = found["mix"]
+    if mix is None:
+        problems.append("a mixed term carries no gain: the error model's term carries b_p, the law's term |b_p| "
+                        "(from V's weight), so each is a gain times sigma_e theta_tilde'omega")
+    elif mix != _RIGHT_MIX and not found["stray"]:
+        A, B, C, D = mix
+        if mix == (0, 0, 0, 0):
+            if not problems:
+                problems.append(_CANCELLED)
+        elif mix == (0, 2, 0, 0):
+            problems.append(_WRONG_SIGN_LEFT)
+        elif mix == (0, -1, 1, 0):
+            problems.append("your two mixed terms cancel, but only because two slips cancel each other: the error "
+                            "model gives +b_p sigma_e theta_tilde'omega and the law -|b_p| s_b sigma_e "
+                            "theta_tilde'omega, and you have both signs the other way round (with a wrong s_b, "
+                            "notebook 4, your line would not leave 2 b_p)")
         else:
-            problems.append("the two mixed terms should cancel for either sign of b_p: the error model gives "
-                            "+b_p sigma_e theta_tilde'omega, the law -|b_p| s_b sigma_e theta_tilde'omega")
+            said = [m for m in (_error_model_term(A, B), _law_term(A, C, D)) if m]
+            problems.extend(said or ["the two mixed terms should be +b_p sigma_e theta_tilde'omega (the error model) "
+                                     "and -|b_p| s_b sigma_e theta_tilde'omega (the law)"])
     if problems:
         return False, "; ".join(problems)
-    if used & {names["s_b"], names["abs_b_p"], names["b_p"]}:
-        return True, ("V_dot = -1/2 e'Qe + b_p sigma_e theta_tilde'omega - |b_p| s_b sigma_e theta_tilde'omega, "
-                      "and |b_p| s_b = b_p cancels the mixed terms, for either sign of b_p")
-    return True, ("V_dot = -1/2 e'Qe. Can you also write the line before it, with the two mixed terms "
-                  "b_p sigma_e theta_tilde'omega and -|b_p| s_b sigma_e theta_tilde'omega? That line is where the "
-                  "sign is used")
+    return True, ("V_dot = -1/2 e'Qe + b_p sigma_e theta_tilde'omega - |b_p| s_b sigma_e theta_tilde'omega, "
+                  "and |b_p| s_b = b_p cancels the mixed terms, for either sign of b_p. With the wrong sign in the "
+                  "law they would leave 2 b_p sigma_e theta_tilde'omega (notebook 4)")
 
 
 def V_dot_derivation_solution():
@@ -327,6 +462,8 @@ register(Exercise(
         "-eQe/2 + b_p*sigma_e*theta_tilde_omega - abs_b_p*sigma_e*theta_tilde_omega",        # s_b left out
         "eQe/2",                                                                              # sign of e'Qe
         "-eQe/2 - abs_b_p*s_b*sigma_e*theta_tilde_omega",                                    # error model's term lost
+        "-eQe/2 - b_p*sigma_e*theta_tilde_omega + abs_b_p*s_b*sigma_e*theta_tilde_omega",    # two slips that cancel
+        "-eQe/2",                                                                             # after the cancellation
     ),
     hint=("a formula as text, e.g. \"2*eQe - b_p*sigma_e\", in eQe, sigma_e, theta_tilde_omega, b_p, abs_b_p, "
           "s_b"),
@@ -353,6 +490,13 @@ def v_case_value(loop: ClosedLoop | None = None) -> float:
 
 
 def _check_V_value(answer):
+    if isinstance(answer, str):
+        try:
+            answer = float(answer)
+        except ValueError:
+            raise ValueError(f"give V as one number, e.g. 0.5, not the text {answer!r}") from None
+    if np.size(answer) == 1 and not isinstance(answer, (dict, bytes)):
+        answer = np.ravel(np.asarray(answer, dtype=object))[0]   # [0.29] or [[0.29]]: the one number inside
     value = float(_numbers(answer, (), "V as one number"))
     loop = v_case_loop()
     right = v_case_value(loop)
@@ -385,6 +529,9 @@ def _check_V_value(answer):
     if np.isclose(value, right, rtol=0.02, atol=0):
         return False, (f"close, but rounded too coarsely: {value:g} is within 2 % of V. Give V to 4 significant "
                        "digits (or exactly); the arithmetic is right so far")
+    for power in (-3, -2, -1, 1, 2, 3):
+        if np.isclose(value, right * 10.0 ** power, rtol=V_RTOL, atol=0):
+            return False, f"the digits are right but the decimal point has slipped: yours is 10^{power} times V"
     return False, (f"the tracking part 1/2 e'Pe is {state:.4g}; check the parameter part "
                    "1/2 |b_p| theta_tilde' Gamma^-1 theta_tilde with Gamma = diag(8, 8, 5)")
 
@@ -433,6 +580,9 @@ P_ATOL = 5e-5   # exact fractions or at least 4 decimals, as the prompt asks
 
 
 def _check_P_by_hand(answer):
+    if not isinstance(answer, (str, bytes, dict)) and answer is not None and np.size(answer) == 4 \
+            and np.ndim(answer) in (1, 2) and np.shape(answer) != (2, 2):
+        answer = np.reshape(np.asarray(answer, dtype=object), (2, 2))   # four numbers, row by row
     P = _numbers(answer, (2, 2), "P as a 2 x 2 matrix [[p11, p12], [p21, p22]]")
     right = p_case()
     A_m = ClosedLoop(LESSON_EXAMPLE).model.A_m
@@ -451,6 +601,16 @@ def _check_P_by_hand(answer):
                        "A_m); the proof needs A_m' P + P A_m = -Q")
     if np.allclose(P, lyapunov_matrix(A_m, None), rtol=0, atol=P_ATOL):
         return False, "that is the lesson's P, for Q = I; here Q = diag(2, 1) changes the (1,1) equation"
+    if np.allclose(-P, right, rtol=0, atol=P_ATOL):
+        return False, ("every sign is flipped: that P solves A_m'P + PA_m = +Q and is negative definite; the "
+                       "equation has -Q on the right, and P > 0")
+    if np.allclose(P[[1, 0]][:, [1, 0]], right, rtol=0, atol=P_ATOL):
+        return False, ("p11 and p22 are swapped: p11 multiplies e1^2 in e'Pe; the (1,1) entry of A_m'P + PA_m is "
+                       "-8 p12, the (2,2) entry 2 p12 - 8 p22")
+    ratio = float(np.sum(P * right) / np.sum(right * right))
+    if ratio > 0.05 and abs(ratio - 1) > 1e-3 and np.allclose(P, ratio * right, rtol=0, atol=P_ATOL):
+        return False, (f"your P is {ratio:.4g} times the solution: the shape is right; check the right-hand side, "
+                       "-Q with Q = diag(2, 1), and the factor 2 in 2 p12 and 2 p22")
     residual = A_m.T @ P + P @ A_m + P_Q
     return False, (f"A_m'P + PA_m + Q should be zero, but is {np.round(residual, 4).tolist()}: write the three "
                    "distinct entries of A_m'P + PA_m = -Q and solve for p12, p22, p11")
@@ -493,6 +653,10 @@ def _check_sigma_e(answer):
                       "of P")
     if _close(c, P @ np.array([1.0, 0.0])):
         return False, "that is the first column of P; b0 = [0, 1]' picks the last column"
+    if _close(c[::-1], right):
+        return False, "the numbers are right but in the wrong order: c1 multiplies e1, c2 multiplies e2"
+    if np.allclose(c, right, rtol=0, atol=5e-3):
+        return False, "close, but rounded too coarsely: give c1 and c2 exactly (fractions) or to 4 decimals"
     if _close(c, lyapunov_matrix(ClosedLoop(LESSON_EXAMPLE).model.A_m, None) @ input_vector(2)):
         return False, "those are the lesson's coefficients 1/8, 5/32, for Q = I; use the P of Q = diag(2, 1)"
     if _close(c, _transposed_convention(P_Q) @ input_vector(2)):
@@ -555,8 +719,11 @@ def _trend(new: float, old: float, words) -> str:
 
 
 _WORDS = {"settling": ("shorter", "longer"), "peak_u": ("smaller", "larger")}
-_SYNONYMS = {"faster": "shorter", "slower": "longer", "less": "smaller", "more": "larger", "bigger": "larger",
-             "higher": "larger", "lower": "smaller", "unchanged": "same", "about the same": "same", "equal": "same"}
+_SYNONYMS = {"faster": "shorter", "slower": "longer", "sooner": "shorter", "later": "longer", "less": "smaller",
+             "more": "larger", "bigger": "larger", "higher": "larger", "lower": "smaller", "unchanged": "same",
+             "about the same": "same", "the same": "same", "stays the same": "same", "no change": "same",
+             "similar": "same", "equal": "same", "increases": "larger", "grows": "larger", "rises": "larger",
+             "decreases": "smaller", "falls": "smaller", "drops": "smaller"}
 
 
 def _check_gamma_hundredfold(answer):
@@ -659,16 +826,22 @@ _FAILED_WHY = {
 def _check_failed_hypothesis(answer):
     if not isinstance(answer, dict):
         raise ValueError("give a dict from scenario letter to hypothesis number, e.g. {'a': 1, 'b': 2, ...}")
+    answer = {str(key).strip().strip("()").lower(): value for key, value in answer.items()}
     right = failed_hypotheses()
     missing = sorted(set(right) - set(answer))
     if missing:
         raise ValueError(f"give a hypothesis number for every scenario; missing {missing}")
     wrong = []
     for key in sorted(right):
+        given = answer[key]
+        digits = re.fullmatch(r"\s*\(?\s*(?:hypothesis|h)?\s*(\d)\s*\)?\s*", given, re.IGNORECASE) \
+            if isinstance(given, str) else None
         try:
-            number = int(answer[key])
+            number = int(digits.group(1)) if digits else int(given)
+            if isinstance(given, bool) or number != float(given if not digits else number):
+                raise ValueError
         except (TypeError, ValueError):
-            raise ValueError(f"scenario {key}: give the hypothesis as a number 1-5, got {answer[key]!r}") from None
+            raise ValueError(f"scenario {key}: give the hypothesis as a number 1-5, got {given!r}") from None
         if number != right[key]:
             wrong.append(f"({key}) is not hypothesis {number}: {_FAILED_WHY[key]}")
     if not wrong:

@@ -173,7 +173,7 @@ def draw_level_sets(ax, result, levels=None, *, count: int = 6, t_max: float | N
         elif radius > x_label and y_min < np.sqrt(radius ** 2 - x_label ** 2) < y_max:
             places.append((x_label, float(np.sqrt(radius ** 2 - x_label ** 2))))
     if places:
-        ax.clabel(contours, fmt=lambda v: f"V = {v:.2f}", fontsize=11, inline=True, manual=places)
+        ax.clabel(contours, fmt=lambda v: f"V = {v:.2f}", fontsize=12, inline=True, manual=places)
     (trajectory,) = ax.plot(a, b, color=colour, lw=2.4, label=f"the run, $t$ = 0 to {t[-1]:g} s")
     (start,) = ax.plot(a[:1], b[:1], "o", color=colour, ms=9, clip_on=False, label="$t=0$")
     (end,) = ax.plot(a[-1:], b[-1:], "s", color="k", ms=8, clip_on=False, label=f"$t={t[-1]:g}$ s")
