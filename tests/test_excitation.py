@@ -97,9 +97,9 @@ def test_sum_of_sines_uses_odd_harmonics_and_shares_the_amplitude():
     assert excitation.sum_of_sines(2, harmonics=[1, 2]).frequencies == (0.3, 0.6)
 
 
-@pytest.mark.parametrize("kwargs, parameter", [(dict(k=0), "k"), (dict(k=1.5), "k"), (dict(k=2, amplitude=0.0), "amplitude"),
-                                               (dict(k=2, base_frequency=-1.0), "base_frequency"),
-                                               (dict(k=2, harmonics=[1, 1]), "harmonics")])
+@pytest.mark.parametrize("kwargs, parameter", [(dict(q=0), "q"), (dict(q=1.5), "q"), (dict(q=2, amplitude=0.0), "amplitude"),
+                                               (dict(q=2, base_frequency=-1.0), "base_frequency"),
+                                               (dict(q=2, harmonics=[1, 1]), "harmonics")])
 def test_sum_of_sines_rejects_bad_input(kwargs, parameter):
     with pytest.raises(ml.MRACInputError) as info:
         excitation.sum_of_sines(**kwargs)
@@ -138,12 +138,14 @@ def test_window_integral_has_a_zero_eigenvalue_per_free_direction(runs):
 
 def test_excitation_sliders_rerun_with_the_number_of_frequencies():
     sliders = excitation.excitation_sliders(t_final=20.0)
-    assert sliders.status_line.startswith("k = 1") and sliders.image.value
-    sliders.controls["k"].value = 2
-    assert sliders.status_line.startswith("k = 2")
+    assert sliders.status_line.startswith("q = 1") and sliders.image.value
+    sliders.controls["q"].value = 2
+    assert sliders.status_line.startswith("q = 2")
     first = float(sliders.status_line.rsplit("= ", 1)[1])
-    sliders.controls["k"].value = 1
+    sliders.controls["q"].value = 1
     assert float(sliders.status_line.rsplit("= ", 1)[1]) > 10 * first
+    assert all(c.style.description_width == "initial" for c in sliders.controls.values()), (
+        "the sliders' labels are shown in full, not cut to the default width")
 
 
 # -- bounded counts ----------------------------------------------------------------------------------------------
@@ -157,8 +159,8 @@ def test_too_many_frequencies_are_refused_up_front_naming_the_parameter():
         excitation.excitation(None, np.linspace(0.1, 10.0, 10**6))
     assert info.value.parameter == "frequencies"
     assert excitation.excitation(None, many[:-1]).pins_all          # the largest count allowed still works
-    for k in (excitation.MAX_FREQUENCIES + 1, 10**9, np.int64(10**12)):
+    for q in (excitation.MAX_FREQUENCIES + 1, 10**9, np.int64(10**12)):
         with pytest.raises(ml.MRACInputError) as info:
-            excitation.sum_of_sines(k)
-        assert info.value.parameter == "k" and "at most" in str(info.value)
+            excitation.sum_of_sines(q)
+        assert info.value.parameter == "q" and "at most" in str(info.value)
     assert len(excitation.sum_of_sines(excitation.MAX_FREQUENCIES).frequencies) == excitation.MAX_FREQUENCIES

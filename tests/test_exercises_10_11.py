@@ -116,3 +116,18 @@ def test_solution_claims_of_notebook_11():
                                                         t_final=60))
     two = excitation.parameter_error_norm(ml.simulate(reference=excitation.sum_of_sines(2), t_final=60))
     assert mixed[-1] < mixed[0] / 10 and mixed[-1] > two[-1]
+
+
+def test_more_typical_mistakes_are_named():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                 # a run that does not finish gives words, not a warning
+        verdict = check("equivalent_gamma_scale", 1e6)
+    assert verdict.correct is False and "does not finish" in verdict.message, verdict.message
+    peak = np.linalg.norm(ml.simulate().e, axis=1).max()
+    assert "own largest" in check("error_bound_from_V0", round(peak, 2)).message   # the run's peak, not the bound
+    near = check("unpinned_direction", [0.0, -1.0, 1.0])                          # rounded: 4.5 degrees off
+    assert near.correct is False and "close, but" in near.message and "degrees" in near.message, near.message
+    far = check("unpinned_direction", [1.0, 0.0, 1.0])
+    assert "degrees off" in far.message and "cosine" not in far.message, far.message

@@ -107,3 +107,11 @@ def test_solution_claims_of_notebook_12():
     window = (res.t >= 12.0) & (res.t <= 20.0)
     slope_x1 = np.polyfit(res.t[window], res.theta[window, 0], 1)[0]
     assert slope_x1 == pytest.approx(0.16, rel=0.05)
+
+
+def test_more_typical_mistakes_are_named():
+    assert "you multiplied" in check("slower_lag_boundary", 0.8 * 0.4).message          # 0.8 x tau_a
+    assert "divide it by tau_a" in check("slower_lag_boundary", 0.8).message           # the product itself
+    assert "sigma_e alone" in check("disturbance_extra_term", 0.025).message
+    verdict = check("leakage_term", lambda theta_tilde, theta_hat: 0.0)                 # two arguments, not four
+    assert verdict.correct is False and "stopped with an error" in verdict.message, verdict.message

@@ -288,7 +288,8 @@ def answer_vector(answer, n: int, what: str, names: str = "theta_x1, theta_x2, t
         return None, f"the answer is None: give {what} as {n} numbers (a function that forgot to return?)"
     if isinstance(answer, (str, bytes, dict)):
         example = ", ".join(f"{(-1) ** i * 0.1 * (i + 1):.1f}" for i in range(n))
-        return None, f"give {what} as {n} numbers, e.g. [{example}], not {type(answer).__name__}"
+        kind = "a dict" if isinstance(answer, dict) else "text"
+        return None, f"give {what} as {n} numbers, e.g. [{example}], not {kind}"
     try:
         value = _floats(answer).ravel()
     except ValueError:

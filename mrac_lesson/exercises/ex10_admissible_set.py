@@ -113,7 +113,11 @@ def _check_equivalent_scale(answer):
     b_from, g_from = EQUIVALENT_FROM
     target = _error_of(b_from, g_from)
     mine = _error_of(EQUIVALENT_TO_B_P, value)
-    if mine.shape == target.shape and np.max(np.abs(mine - target)) <= SAME_RUN_TOL:
+    if mine.shape != target.shape or not np.all(np.isfinite(mine)):
+        return False, (f"with g = {value:g} the run at b_p = {EQUIVALENT_TO_B_P:g} does not finish its 20 s (adaptation "
+                       "that fast outruns the simulation's step): the g you need is far smaller. Which combination of "
+                       "b_p and g does e(t) depend on?")
+    if np.max(np.abs(mine - target)) <= SAME_RUN_TOL:
         return True, (f"with g = {value:g} at b_p = {EQUIVALENT_TO_B_P:g}, |b_p| g = {EQUIVALENT_TO_B_P * value:g} "
                       f"= {b_from:g}·{g_from:g}: the simulated e(t) is the same at every sample.")
     product = b_from * g_from
@@ -126,7 +130,7 @@ def _check_equivalent_scale(answer):
     if np.isclose(value, g_from * EQUIVALENT_TO_B_P / b_from):
         return False, ("upside down: you scaled g up with the gain. To keep |b_p| g fixed, a larger b_p needs a "
                        "smaller g.")
-    return False, (f"the runs differ (the simulated e(t) are up to {np.nanmax(np.abs(mine - target)):.2g} apart). "
+    return False, (f"the runs differ (the simulated e(t) are up to {np.max(np.abs(mine - target)):.2g} apart). "
                    "Which combination of b_p and g does e(t) depend on?")
 
 
@@ -193,6 +197,10 @@ def _check_error_bound(answer):
                        "Gamma^-1 theta_tilde (a large adaptation gain stores little energy).")
     if np.isclose(value, np.linalg.norm([0.7, -0.4]), rtol=0.01):
         return False, "||e(0)|| is not a bound: e may grow above its start while V falls (energy moves from theta_tilde)."
+    peak = float(np.max(np.linalg.norm(_ml().simulate().e, axis=1)))
+    if np.isclose(value, peak, rtol=0.03):
+        return False, (f"{peak:.3g} is the simulated run's own largest ||e||. The exercise asks for the bound known "
+                       "before any run, from V(0) alone: the run must stay below it.")
     return False, (f"not the bound. V(0) = 1/2 e0'P e0 + 1/2 |b_p| theta*'Gamma^-1 theta* (theta_hat(0) = 0), then "
                    "||e(t)||^2 <= 2 V(t) / lambda_min(P) <= 2 V(0) / lambda_min(P).")
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import Exercise, register
+from ..core.validation import short_repr
 
 import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
 
@@ -37,11 +38,11 @@ def _ex():
 
 def _vector(answer, n, what):
     if answer is None or isinstance(answer, (str, bytes, dict)):
-        return None, f"give {what} as {n} numbers, e.g. [1, 0, -1], not {answer!r}"
+        return None, f"give {what} as {n} numbers, e.g. [1, 0, -1], not {short_repr(answer)}"
     try:
         value = np.asarray(answer, dtype=float).ravel()
     except (TypeError, ValueError):
-        return None, f"give {what} as {n} numbers; could not read {answer!r}"
+        return None, f"give {what} as {n} numbers; could not read {short_repr(answer)}"
     if value.size != n or not np.all(np.isfinite(value)):
         return None, f"give {what} as {n} finite numbers; you gave {value.size}"
     return value, None
@@ -49,11 +50,11 @@ def _vector(answer, n, what):
 
 def _count(answer, what):
     if isinstance(answer, (bool, np.bool_)) or answer is None or isinstance(answer, (str, bytes)):
-        return None, f"give {what} as a whole number, e.g. 3, not {answer!r}"
+        return None, f"give {what} as a whole number, e.g. 3, not {short_repr(answer)}"
     try:
         value = float(np.asarray(answer, dtype=float).reshape(()))
     except (TypeError, ValueError):
-        return None, f"give {what} as ONE whole number; could not read {answer!r}"
+        return None, f"give {what} as ONE whole number; could not read {short_repr(answer)}"
     if not np.isfinite(value) or value != round(value) or value < 0:
         return None, f"give {what} as a whole number >= 0, not {value:g}"
     return int(value), None
@@ -208,9 +209,14 @@ def _check_unpinned(answer):
     if np.allclose(value / norm, [0, 1, 0]) or np.allclose(value / norm, [0, -1, 0]):
         return False, ("theta_x2 alone is what a STEP leaves free (x2 = 0 at rest); under a sine x2 oscillates, so "
                        "theta_x2 is seen.")
-    return False, (f"not free: the cosine of the angle between your vector and the free direction is {cosine:.2f} "
-                   "(1 would be along it); the rest of your vector is pinned by the sine. Compute v = steady_regressor(spec, 0.3) and take a vector orthogonal to Re v and "
-                   "Im v (a cross product).")
+    angle = float(np.degrees(np.arccos(min(cosine, 1.0))))
+    if angle < 10:
+        return False, (f"close, but {angle:.1f} degrees off the free direction, and the sine sees every other "
+                       "direction. Compute v = excitation.steady_regressor(None, 0.3) and take the cross product of "
+                       "Re v and Im v.")
+    return False, (f"not free: your vector is {angle:.0f} degrees off the free direction, and the sine pins the part "
+                   "of it that is not along that direction. Compute v = excitation.steady_regressor(None, 0.3) and "
+                   "take a vector orthogonal to Re v and Im v (a cross product).")
 
 
 def solve_unpinned_direction():

@@ -74,6 +74,8 @@ def _check_extra(answer):
     if np.isclose(value, 0.0, atol=1e-9):
         return False, ("the right sign cancels only the mixed term (theta_tilde here is zero anyway); "
                        "the disturbance's term b_p sigma_e d is still there")
+    if np.isclose(abs(value), abs(right / (EXTRA_STATE["b_p"] * EXTRA_STATE["d"])), rtol=1e-3):
+        return False, "that is sigma_e alone (0.025); the term is b_p sigma_e d: multiply by b_p = -2 and d = 0.3"
     return False, "compute sigma_e = e^T P b0 with e = x - x_m and P b0 = (1/8, 5/32), then multiply by b_p and d"
 
 
@@ -162,6 +164,12 @@ def _check_lag(answer):
     if value <= 0:
         return False, "a Gamma scale is positive: it multiplies diag(8, 8, 5)"
     right = lag_boundary()
+    if np.isclose(value, 0.8 * LAG_TAU, rtol=0.1):
+        return False, (f"you multiplied: along the boundary the product (Gamma scale) x tau_a stays near 0.8, so the "
+                       f"scale is 0.8 / tau_a, not 0.8 x tau_a = {0.8 * LAG_TAU:g}")
+    if np.isclose(value, 0.8, rtol=0.05):
+        return False, ("0.8 is the product (Gamma scale) x tau_a that stayed constant along the boundary, not the "
+                       "scale itself: divide it by tau_a = 0.4 s")
     if abs(value - right) <= LAG_TOLERANCE * right:
         return True, (f"the linearisation puts the boundary at a Gamma scale of {right:.2f}. A slower "
                       "actuator allows LESS adaptation gain: the boundary scales roughly like 1/tau_a.")
@@ -211,7 +219,14 @@ def _check_leak(answer):
         theta_hat = rng.normal(size=3) * 2
         theta_tilde = theta_hat - loop.theta_star
         right = _leak_chain_rule(theta_tilde, theta_hat, LEAK_SIGMA, loop)
-        got, problem = _as_number(answer(theta_tilde, theta_hat, LEAK_SIGMA, LEAK_B_P), "the term")
+        try:
+            returned = answer(theta_tilde, theta_hat, LEAK_SIGMA, LEAK_B_P)
+        except Exception as exc:  # a reader's function may fail in any way: say so in words
+            said = str(exc).strip() or "no message"
+            return False, (f"your function stopped with an error when called as leak(theta_tilde, theta_hat, "
+                           f"sigma_l, b_p) with three-vectors and two numbers ({said}); it must take those four "
+                           "arguments and return one number")
+        got, problem = _as_number(returned, "the term")
         if problem:
             return False, problem
         if not np.isclose(got, right, rtol=1e-6, atol=1e-12):

@@ -17,12 +17,14 @@ as under ``theta*``). So the command decides how many directions of
   with a complex ``v`` (:func:`steady_regressor`): TWO relations
   (``Re v`` and ``Im v``); :func:`excitation` stacks them and counts the rank.
 
-With ``n + 1`` parameters a sum of ``k`` sines pins ``min(2k, n + 1)`` of them
+With ``n + 1`` parameters a sum of ``q`` sines pins ``min(2q, n + 1)`` of them
 (:func:`pinned_count`), so ``ceil((n + 1) / 2)`` frequencies suffice
 (:func:`frequencies_needed`); :func:`sum_of_sines` builds such commands.
-The condition on the command is *persistent excitation*, treated in
-Chapter 10 of the course. A command holds at most :data:`MAX_FREQUENCIES`
-distinct frequencies (more is refused, naming the parameter).
+The lesson leaves the signal condition for parameter convergence to Chapter 10
+of its course; the condition previewed here, the suite's own addition, is the
+standard one, *persistent excitation*. A command holds at most
+:data:`MAX_FREQUENCIES` distinct frequencies (more is refused, naming the
+parameter). (``q`` counts frequencies; ``k_p`` is kept for the high-frequency gain.)
 """
 
 from __future__ import annotations
@@ -223,17 +225,17 @@ def excitation(spec: LoopSpec | None = None, frequencies=(), *, constant: bool =
     return Excitation(tuple(float(f) for f in freqs), bool(constant), directions, rank, unpinned)
 
 
-def pinned_count(k: int, n_params: int, *, constant: bool = False) -> int:
-    """How many of ``n_params`` parameters ``k`` distinct sinusoids (and a constant part) pin: ``min(2k + c, n_params)``.
+def pinned_count(q: int, n_params: int, *, constant: bool = False) -> int:
+    """How many of ``n_params`` parameters ``q`` distinct sinusoids (and a constant part) pin: ``min(2q + c, n_params)``.
 
     One frequency pins two (the sine and the cosine part of the steady-state regressor); a constant pins one.
     The counting rule of ``11_persistent_excitation`` (true for generic frequencies; :func:`excitation`
     computes the rank for actual ones).
     """
-    for name, value in (("k", k), ("n_params", n_params)):
+    for name, value in (("q", q), ("n_params", n_params)):
         if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 0:
             raise MRACInputError(name, f"must be a non-negative integer, got {short_repr(value)}")
-    return int(min(2 * k + (1 if constant else 0), n_params))
+    return int(min(2 * q + (1 if constant else 0), n_params))
 
 
 def frequencies_needed(n_params: int, *, constant: bool = False) -> int:
@@ -243,14 +245,14 @@ def frequencies_needed(n_params: int, *, constant: bool = False) -> int:
     return int(math.ceil(max(n_params - (1 if constant else 0), 0) / 2))
 
 
-def sum_of_sines(k: int, base_frequency: float = 0.3, amplitude: float = 4.0, *, harmonics=None) -> MultiSine:
-    """A command of ``k`` sinusoids: ``sum_i (amplitude / k) sin(2 pi h_i f_0 t)``, odd harmonics by default.
+def sum_of_sines(q: int, base_frequency: float = 0.3, amplitude: float = 4.0, *, harmonics=None) -> MultiSine:
+    """A command of ``q`` sinusoids: ``sum_i (amplitude / q) sin(2 pi h_i f_0 t)``, odd harmonics by default.
 
     Used in ``11_persistent_excitation`` as ``ml.simulate(reference=sum_of_sines(2))``.
 
     Parameters
     ----------
-    k : int
+    q : int
         Number of distinct frequencies, 1 to :data:`MAX_FREQUENCIES`.
     base_frequency : float
         ``f_0`` in Hz.
@@ -264,21 +266,21 @@ def sum_of_sines(k: int, base_frequency: float = 0.3, amplitude: float = 4.0, *,
     MultiSine
         A callable ``r(t)`` (vectorised) with ``frequencies`` and ``amplitudes``.
     """
-    if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 1:
-        raise MRACInputError("k", f"must be a positive integer (number of frequencies), got {short_repr(k)}")
-    if k > MAX_FREQUENCIES:
-        raise MRACInputError("k", f"asks for {int(k):,} frequencies; a command has at most {MAX_FREQUENCIES}")
+    if not isinstance(q, (int, np.integer)) or isinstance(q, bool) or q < 1:
+        raise MRACInputError("q", f"must be a positive integer (number of frequencies), got {short_repr(q)}")
+    if q > MAX_FREQUENCIES:
+        raise MRACInputError("q", f"asks for {int(q):,} frequencies; a command has at most {MAX_FREQUENCIES}")
     f0 = as_positive_scalar(base_frequency, "base_frequency")
     amp = as_finite_scalar(amplitude, "amplitude")
     if amp == 0:
         raise MRACInputError("amplitude", "must be nonzero: a zero command excites nothing")
     if harmonics is None:
-        h = 2 * np.arange(int(k)) + 1.0
+        h = 2 * np.arange(int(q)) + 1.0
     else:
-        h = as_finite_vector(harmonics, "harmonics", int(k))
+        h = as_finite_vector(harmonics, "harmonics", int(q))
         if np.any(h <= 0) or np.unique(h).size != h.size:
-            raise MRACInputError("harmonics", f"must be {k} distinct positive multiples, got {short_repr(h)}")
-    return MultiSine(tuple([amp / k] * int(k)), tuple(float(f0 * hi) for hi in h))
+            raise MRACInputError("harmonics", f"must be {q} distinct positive multiples, got {short_repr(h)}")
+    return MultiSine(tuple([amp / q] * int(q)), tuple(float(f0 * hi) for hi in h))
 
 
 def parameter_error_norm(result) -> np.ndarray:
@@ -319,7 +321,7 @@ def excitation_gramian(result, window: float) -> np.ndarray:
 
 
 def excitation_sliders(spec: LoopSpec | None = None, *, t_final: float = 60.0, dpi: int = 100):
-    """Sliders for the number of frequencies and the base frequency: ``||theta_tilde(t)||`` on a log scale.
+    """Sliders for the number of frequencies ``q`` and the base frequency: ``||theta_tilde(t)||`` on a log scale.
 
     Each move runs one :func:`~mrac_lesson.simulate` of ``t_final`` seconds with :func:`sum_of_sines`
     (``11_persistent_excitation``). Returns a :class:`~mrac_lesson.widgets.sliders.FigureSliders`.
@@ -331,21 +333,23 @@ def excitation_sliders(spec: LoopSpec | None = None, *, t_final: float = 60.0, d
 
     spec = spec_from(spec).replace(t_final=as_positive_scalar(t_final, "t_final"))
     n_params = spec.order + 1
+    wide = {"description_width": "initial"}              # the labels in full, not cut to the default width
     controls = {
-        "k": widgets.IntSlider(value=1, min=1, max=4, description="frequencies"),
-        "base_frequency": widgets.FloatSlider(value=0.3, min=0.05, max=1.0, step=0.05, description="f0 (Hz)"),
+        "q": widgets.IntSlider(value=1, min=1, max=4, description="frequencies q", style=wide),
+        "base_frequency": widgets.FloatSlider(value=0.3, min=0.05, max=1.0, step=0.05, description="f0 (Hz)",
+                                              style=wide),
     }
 
-    def draw(fig, k, base_frequency):
+    def draw(fig, q, base_frequency):
         ax = fig.subplots()
-        command = sum_of_sines(k, base_frequency)
+        command = sum_of_sines(q, base_frequency)
         res = simulate(spec, reference=command)
         ax.semilogy(res.t, np.maximum(parameter_error_norm(res), 1e-16))
+        listed = ", ".join(f"{f:.3g}" for f in command.frequencies)
         ax.set(xlabel="time t (s)", ylabel=r"$\|\hat\theta-\theta^*\|$ (parameter units)", ylim=(1e-10, 10),
-               title=f"{k} frequenc{'y' if k == 1 else 'ies'} ({', '.join(f'{f:.3g}' for f in command.frequencies)} Hz) "
-                     f"pin{'s' if k == 1 else ''} "
-                     f"{excitation(spec, command.frequencies).rank} of {n_params} parameters")
+               title=f"{q} frequenc{'y' if q == 1 else 'ies'} ({listed} Hz) pin{'s' if q == 1 else ''} "
+                     f"{excitation(spec, command.frequencies).rank} of {n_params} directions")
         ax.grid(True, alpha=0.4)
-        return f"k = {k}, f0 = {base_frequency:g} Hz: final ||theta_hat - theta*|| = {parameter_error_norm(res)[-1]:.2e}"
+        return f"q = {q}, f0 = {base_frequency:g} Hz: final ||theta_hat - theta*|| = {parameter_error_norm(res)[-1]:.2e}"
 
     return FigureSliders(draw, controls, figsize=(9.5, 3.6), dpi=dpi)

@@ -660,10 +660,12 @@ def grid_viewer(grid: GainGrid, values: str = "final_error_norm", *, rows=None, 
     row_index = np.flatnonzero(rows)
     b_options = [(f"{grid.b_p[i]:.3g}", int(i)) for i in row_index[np.argsort(np.abs(grid.b_p[row_index]))]]
     g_options = [(f"{g:.3g}", int(j)) for j, g in enumerate(grid.gamma_scale)]
+    wide = {"description_width": "initial"}              # the labels in full, not cut to the default width
     controls = {
-        "i": widgets.SelectionSlider(options=b_options, value=b_options[len(b_options) // 2][1], description="b_p"),
+        "i": widgets.SelectionSlider(options=b_options, value=b_options[len(b_options) // 2][1], description="b_p",
+                                     style=wide),
         "j": widgets.SelectionSlider(options=g_options, value=g_options[len(g_options) // 2][1],
-                                     description="Γ scale"),
+                                     description="Γ scale g", style=wide),
     }
 
     def draw(fig, i, j):

@@ -21,8 +21,9 @@ notebook ``12_beyond_the_theorem`` calls:
 * :func:`plot_stability_map`, :func:`plot_energy_budget`, :func:`plot_saturation` -- figures on axes the
   caller owns (no pyplot).
 
-None of this is part of the lesson's theorem: the fixes (projection, sigma- or e-modification, dead zones,
-anti-windup) are the subject of later chapters.
+None of this is part of the lesson's theorem. The lesson leaves projection, normalisation, leakage, dead zones
+and saturation compensation to later chapters; the particular forms the notebook names (sigma- and
+e-modification, anti-windup, hedging) are the suite's examples of them.
 
 Every size a caller can pass is bounded and refused up front, naming the parameter: at most
 :data:`MAX_MAP_LAGS` lags and :data:`MAX_MAP_POINTS` points per map, :data:`MAX_FREQUENCY_POINTS`
@@ -447,7 +448,7 @@ def plot_stability_map(ax, smap: LagStabilityMap, legend="below"):
     if legend == "below":
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
     elif legend:
-        ax.legend(loc=legend, fontsize="small", framealpha=0.85)
+        ax.legend(loc=legend, framealpha=0.85)
     return mesh, markers, line
 
 
@@ -468,7 +469,7 @@ def plot_energy_budget(ax, result, every: int = 1, legend="best"):
     ax.set_title(r"Energy bookkeeping: $\dot V$ = dissipation + extra term")
     ax.grid(True, alpha=0.4)
     if legend:
-        ax.legend(loc=legend, fontsize="small")
+        ax.legend(loc=legend)                        # the style's size: legible when projected
     return lines
 
 
@@ -487,5 +488,5 @@ def plot_saturation(ax, result, legend="best"):
     ax.set_title("Actuator: command and received input")
     ax.grid(True, alpha=0.4)
     if legend:
-        ax.legend(loc=legend, fontsize="small")
+        ax.legend(loc=legend)                        # the style's size: legible when projected
     return u_line, up_line
