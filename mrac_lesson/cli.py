@@ -8,7 +8,8 @@ its default. Exit status: 0 success; 1 the run diverged (the CSV of the
 samples up to the divergence is still written); 2 bad input or an unwritable
 output; 3 a result the integrator cannot vouch for (step too large, adaptive
 solver failed or out of steps); 130 interrupted. Files are replaced only once
-they are complete.
+they are complete. A closed stdout (``| head -1``) drops the rest of the
+printed lines, never the files or the exit status.
 
 ``mrac-lesson notebooks DEST [--force] [--list]`` copies the notebook suite
 into a folder of the student's (a shared classroom install,
@@ -21,6 +22,7 @@ file, or not writable); 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
@@ -34,30 +36,8 @@ EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_UNTRUSTED, EXIT_INTERRUPTED = 0, 1,
 EXIT_REFUSED = 1
 PROG = "mrac_lesson"
 
-#: What each setting means, for --help (the defaults come from LESSON_EXAMPLE).
-HELP = {
-    "a_p": "plant coefficients a1 ... an; last row of A_p = [-a1 ... -an]",
-    "b_p": "plant gain b_p, nonzero",
-    "a_m": "reference-model coefficients (A_m must be Hurwitz)",
-    "b_m": "reference-model gain b_m",
-    "sign_b": "sign s_b implemented by the law, +1 or -1",
-    "Gamma": "adaptation gain: one number g (g I), n+1 diagonal entries, or (n+1)^2 entries row by row",
-    "Q": "Lyapunov weight: one number, n diagonal entries, or n^2 entries row by row",
-    "x0": "plant initial state",
-    "xm0": "model initial state",
-    "theta0": "initial estimate theta_hat(0), n+1 values",
-    "t_final": "horizon in s",
-    "dt": "RK4 step in s (RK45 reports on the same grid)",
-    "solver": "rk4 (fixed step) or rk45 (adaptive)",
-    "reference": "command r(t)",
-    "ref_amplitude": "amplitude of r",
-    "ref_frequency": "frequency of r in Hz (periodic commands)",
-    "bound": "stop when a state exceeds this magnitude",
-    "disturbance": "constant input disturbance d added to what the plant receives (beyond the theorem)",
-    "u_max": "actuator limit: the plant receives clip(u, -u_max, u_max) (beyond the theorem)",
-    "tau_a": "time constant in s of an unmodeled first-order actuator lag (beyond the theorem)",
-}
-VECTORS = ("a_p", "a_m", "Gamma", "Q", "x0", "xm0", "theta0")
+#: What an option of LoopSpec is, by its kind (spec.OPTIONS), for --help.
+KIND_TEXT = {"violation": "beyond the theorem", "law": "a modification of the law"}
 #: A negative number in any float spelling (-4e-1, -2E0, -.5, -inf), so that it is read as a value, not an option.
 NEGATIVE_NUMBER = re.compile(r"^-((\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
 
@@ -76,7 +56,7 @@ class _Parser(argparse.ArgumentParser):
 def _default_text(name) -> str:
     import numpy as np
 
-    from .core.spec import LESSON_EXAMPLE
+    from .core.spec import LESSON_EXAMPLE, OPTIONS
 
     value = getattr(LESSON_EXAMPLE, name)
     if name == "Gamma" and value is None:
@@ -85,7 +65,7 @@ def _default_text(name) -> str:
         return "identity"
     if name == "x0" and value is None:
         return " ".join(f"{v:g}" for v in LESSON_EXAMPLE.initial_state()[:LESSON_EXAMPLE.order])
-    if value is None and name in ("disturbance", "u_max", "tau_a"):
+    if value is None and name in OPTIONS:
         return "off"
     if value is None:
         return "zero"
@@ -95,9 +75,13 @@ def _default_text(name) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The parser: output options, then one option per :class:`LoopSpec` setting."""
-    from .core.references import REFERENCE_KINDS
-    from .core.spec import FIELDS, SOLVERS
+    """The parser: output options, then one option per :class:`LoopSpec` setting.
+
+    Each setting's flag, help text and kind of value come from its field (``spec.FIELD_INFO``): a number by
+    default, several numbers for ``vector`` fields, a name among ``choices``. The options (``spec.OPTIONS``)
+    say what they are beyond the lesson's loop.
+    """
+    from .core.spec import FIELD_INFO, FIELDS
 
     p = _Parser(prog=PROG, description="Simulate sign-corrected MRAC (defaults: the lesson's second-order example).",
                 argument_default=argparse.SUPPRESS, allow_abbrev=False,
@@ -109,19 +93,18 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--no-plots", action="store_true", default=False, help="do not write the figures")
     settings = p.add_argument_group("settings (the names of LoopSpec; defaults: the lesson's example)")
     for name in FIELDS:
-        flag = "--" + name.replace("_", "-")
-        kwargs = dict(dest=name, help=f"{HELP[name]} (default: {_default_text(name)})")
-        if name in VECTORS:
+        info = FIELD_INFO[name]
+        kind = f" ({KIND_TEXT[info['kind']]})" if "kind" in info else ""
+        kwargs = dict(dest=name, help=f"{info['help']}{kind} (default: {_default_text(name)})")
+        if info.get("vector"):
             kwargs.update(nargs="+", type=float, metavar="V")
-        elif name == "solver":
-            kwargs.update(choices=SOLVERS)
-        elif name == "reference":
-            kwargs.update(choices=REFERENCE_KINDS)
-        elif name == "sign_b":
-            kwargs.update(metavar="{+1,-1}")
+        elif "choices" in info:
+            kwargs.update(choices=info["choices"])
+        elif "metavar" in info:
+            kwargs.update(metavar=info["metavar"])  # read by the setting's own rule (sign_b: "+1" or "-1")
         else:
             kwargs.update(type=float, metavar="X")
-        settings.add_argument(flag, **kwargs)
+        settings.add_argument("--" + name.replace("_", "-"), **kwargs)
     return p
 
 
@@ -139,13 +122,56 @@ def _fail(message: str) -> int:
     return EXIT_BAD_INPUT
 
 
-def main(argv=None) -> int:
-    """Run the command line; returns the exit status."""
+def _say(text: str) -> None:
+    """Print a line on stdout, at once. When the reader has closed the pipe (``| head -1``), the rest of the
+    output is dropped and the command goes on to its end and its own exit status (:func:`_drop_stdout`)."""
     try:
-        return _main(argv)
+        print(text, flush=True)
+    except BrokenPipeError:
+        _drop_stdout()
+
+
+def _drop_stdout() -> None:
+    """Send what is left for stdout to the null device: its reader is gone, and without this Python would
+    report the broken pipe again (a traceback, exit 120) when it flushes stdout at exit."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(devnull, sys.stdout.fileno())
+        finally:
+            os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # a stdout without a file descriptor
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - stdout for the rest of the process
+
+
+def _flush_stdout() -> None:
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _drop_stdout()
+    except (OSError, ValueError):  # stdout closed or gone: nothing more can be said there
+        pass
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status.
+
+    A reader that closes stdout early (``mrac_lesson | head -1``) ends nothing but the output: the command
+    completes and exits with its own status, with no traceback.
+    """
+    try:
+        status = _main(argv)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted (no file was left half-written)", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except SystemExit:  # argparse's --help and usage errors
+        _flush_stdout()
+        raise
+    except BrokenPipeError:  # a line written by a subcommand of another module: that command ends here
+        _drop_stdout()
+        return EXIT_OK
+    _flush_stdout()
+    return status
 
 
 def _command_prog(command: str) -> str:
@@ -187,14 +213,14 @@ def _notebooks_main(argv) -> int:
         if args.list:
             if args.dest is None:
                 source = notebook_source()
-                print(f"The suite ships {len(shipped_files(source))} files (from {source}):")
+                _say(f"The suite ships {len(shipped_files(source))} files (from {source}):")
                 for rel in shipped_files(source):
-                    print(f"  {rel}")
+                    _say(f"  {rel}")
                 return EXIT_OK
             plan = plan_copy(args.dest)
-            print(f"A copy into {plan.dest.resolve()} would do:")
+            _say(f"A copy into {plan.dest.resolve()} would do:")
             for rel in sorted(plan.hashes):
-                print(f"  {rel}: {_STATE_TEXT[plan.state(rel)]}")
+                _say(f"  {rel}: {_STATE_TEXT[plan.state(rel)]}")
             return EXIT_OK
         if args.dest is None:
             print(f"{prog}: error: name the folder to copy into, for instance: {prog} ~/mrac-lesson", file=sys.stderr)
@@ -206,14 +232,14 @@ def _notebooks_main(argv) -> int:
         return EXIT_REFUSED if exc.students_changes else EXIT_BAD_INPUT
     dest = plan.dest.resolve()
     replaced = f", {len(plan.replaced)} changed by you replaced (--force)" if plan.replaced else ""
-    print(f"Notebooks in {dest}: {len(plan.new)} new, {len(plan.update)} updated{replaced}, "
+    _say(f"Notebooks in {dest}: {len(plan.new)} new, {len(plan.update)} updated{replaced}, "
           f"{len(plan.current)} already up to date.")
     names = sorted(plan.hashes)
     if "00_index.ipynb" in names:
-        print(f"Start with:   jupyter lab {dest / '00_index.ipynb'}")
+        _say(f"Start with:   jupyter lab {dest / '00_index.ipynb'}")
     explorer = next((rel for rel in names if rel.endswith(".ipynb") and "explorer" in rel), None)
     if explorer:
-        print(f"The app view: cd {dest} && voila {explorer}")
+        _say(f"The app view: cd {dest} && voila {explorer}")
     return EXIT_OK
 
 
@@ -248,12 +274,12 @@ def _simulate_main(argv) -> int:
     except MRACInputError as exc:
         return _fail(str(exc))
 
-    print(result.summary())
+    _say(result.summary())
     try:
         result.to_csv(csv_path)
     except OSError as exc:
         return _fail(f"cannot write the CSV to '{csv_path}': {exc.strerror or exc}")
-    print(f"CSV: {csv_path.resolve()}")
+    _say(f"CSV: {csv_path.resolve()}")
     if not no_plots:
         from .widgets.plotting import lesson_figures
 
@@ -263,7 +289,7 @@ def _simulate_main(argv) -> int:
                 path = plots_dir / f"mrac_lesson_{name}.png"
                 with atomic_output(path, "wb") as fh:
                     fig.savefig(fh, format="png")
-                print(f"Figure: {path.resolve()}")
+                _say(f"Figure: {path.resolve()}")
         except OSError as exc:
             return _fail(f"cannot write the figures to '{plots_dir}': {exc.strerror or exc}")
         except (ValueError, OverflowError) as exc:  # values matplotlib cannot place on an axis

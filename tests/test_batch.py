@@ -1,9 +1,13 @@
 """Sweeps agree run by run with single simulations: each keyword of simulate_batch is one value per run."""
 
+import io
+import sys
+
 import numpy as np
 import pytest
 
 import mrac_lesson
+import mrac_lesson.core.batch
 from mrac_lesson import LESSON_EXAMPLE, MRACInputError
 from conftest import LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, LESSON_THETA_STAR, WRONG_SIGN_T_STOP
 
@@ -150,3 +154,74 @@ def test_batch_rejects_bad_sweeps(columns, parameter, words):
 def test_batch_needs_rk4():
     with pytest.raises(MRACInputError, match="'solver'"):
         mrac_lesson.simulate_batch(LESSON_EXAMPLE.replace(solver="rk45"), b_p=[1.0])
+
+
+# --- progress: a bar in a terminal, two lines in a Jupyter kernel ------------------------------------------------
+
+class _KernelStream(io.StringIO):
+    """Stands for ipykernel's OutStream: the package tells a kernel by the module of stderr's type."""
+
+
+_KernelStream.__module__ = "ipykernel.iostream"
+SWEEP_50 = dict(b_p=np.linspace(0.5, 4.0, 50))
+
+
+@pytest.fixture
+def chatty(monkeypatch):
+    """Progress from the first chunk on, in chunks of 10 runs (5 reports for 50 runs); the kernel warm."""
+    mrac_lesson.simulate_batch(LESSON_EXAMPLE.replace(t_final=0.2), b_p=[1.0], progress=False)
+    monkeypatch.setattr(mrac_lesson.core.batch, "PROGRESS_AFTER", 0.0)
+    monkeypatch.setattr(mrac_lesson.core.batch, "CHUNK", 10)
+
+
+def test_progress_in_a_terminal_is_a_bar_on_stderr(chatty, capsys):
+    mrac_lesson.simulate_batch(LESSON_EXAMPLE.replace(t_final=0.2), **SWEEP_50)
+    out, err = capsys.readouterr()
+    assert out == "", "progress never goes to stdout in a terminal"
+    assert err.count("\r") == 5 and err.count("\n") == 1, f"one bar redrawn in place, one line: {err!r}"
+    assert err.rstrip("\n").rsplit("\r", 1)[-1].startswith("sweep [" + "#" * 30 + "] 50/50 runs")
+
+
+def test_progress_in_a_jupyter_kernel_is_two_lines_on_stdout(chatty, monkeypatch):
+    out, err = _KernelStream(), _KernelStream()
+    monkeypatch.setattr(sys, "stdout", out)
+    monkeypatch.setattr(sys, "stderr", err)
+    mrac_lesson.simulate_batch(LESSON_EXAMPLE.replace(t_final=0.2), **SWEEP_50)
+    assert err.getvalue() == "", "a kernel shows stderr as an error: nothing may go there"
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2 and "\r" not in out.getvalue(), f"one start line and one end line: {lines}"
+    assert "sweep of 50 runs under way" in lines[0] and "sweep of 50 runs done in" in lines[1]
+
+
+def test_a_sweep_done_in_one_chunk_says_only_that_it_is_done_in_a_kernel(chatty, monkeypatch):
+    monkeypatch.setattr(mrac_lesson.core.batch, "CHUNK", 500)
+    out, err = _KernelStream(), _KernelStream()
+    monkeypatch.setattr(sys, "stdout", out)
+    monkeypatch.setattr(sys, "stderr", err)
+    mrac_lesson.simulate_batch(LESSON_EXAMPLE.replace(t_final=0.2), **SWEEP_50)
+    assert err.getvalue() == "" and len(out.getvalue().splitlines()) == 1 and "done" in out.getvalue()
+
+
+def test_progress_in_a_real_kernel_is_two_lines_and_no_stderr(tmp_path):
+    """The same in an ipykernel run by nbclient, as under nbval (where any stderr fails a notebook)."""
+    nbformat = pytest.importorskip("nbformat")
+    pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    from jupyter_client.kernelspec import KernelSpecManager
+    from jupyter_client.manager import KernelManager
+    from nbclient import NotebookClient
+
+    nb = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("import numpy as np\nimport mrac_lesson as ml\nimport mrac_lesson.core.batch as b\n"
+                                  "_ = ml.simulate_batch(ml.LESSON_EXAMPLE.replace(t_final=0.2), b_p=[1.0], "
+                                  "progress=False)\nb.PROGRESS_AFTER, b.CHUNK = 0.0, 10"),
+        nbformat.v4.new_code_cell("sweep = ml.simulate_batch(ml.LESSON_EXAMPLE.replace(t_final=0.2), "
+                                  "b_p=np.linspace(0.5, 4.0, 50))"),
+    ])
+    km = KernelManager(kernel_name="python3", kernel_spec_manager=KernelSpecManager(kernel_dirs=[]))
+    NotebookClient(nb, km=km, timeout=300, startup_timeout=120, resources={"metadata": {"path": str(tmp_path)}},
+                   extra_arguments=["--log-level=ERROR"]).execute()
+    outputs = nb.cells[1].outputs
+    assert all(o.output_type == "stream" and o.name == "stdout" for o in outputs), outputs
+    lines = "".join(o.text for o in outputs).splitlines()
+    assert len(lines) == 2 and "under way" in lines[0] and "done in" in lines[1], lines

@@ -137,7 +137,7 @@ def test_the_figure_draws_the_blocks_and_signals_of_the_wiring():
     assert set(wiring.signals) == set(bd.SIGNALS) == set(wiring.signal_labels)
     for name, patch in wiring.blocks.items():
         assert patch in ax.patches and wiring.block_text[name] in ax.texts, name
-    texts = {name: t.get_text() for name, t in wiring.block_text.items()}
+    texts = {name: t.get_text().replace("_\n", "_") for name, t in wiring.block_text.items()}  # a name wrapped
     assert [name for name, text in texts.items() if "b_p" in text] == ["plant"]
     assert "ct.ss" in texts["plant"] and "ct.nlsys" in texts["adaptive_law"] and "summing_junction" in texts["error"]
 

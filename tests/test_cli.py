@@ -1,6 +1,11 @@
 """The command line mirrors the lesson's programs; one flag per LoopSpec setting; exit codes 0/1/2/3."""
 
 import dataclasses
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -126,3 +131,51 @@ def test_unwritable_csv_is_a_clear_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2
     assert "cannot write the CSV" in err and "Traceback" not in err
+
+
+# --- a reader that closes the pipe (| head -1) -------------------------------------------------------------------
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _closed_pipe_run(args, cwd):
+    """Run the command with its stdout a pipe whose reader has gone before the first line: (status, stderr)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, "-m", "mrac_lesson", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, cwd=cwd, env=env)
+    proc.stdout.close()  # the reader is gone: every write to stdout fails with EPIPE
+    try:
+        err = proc.stderr.read().decode()
+        return proc.wait(timeout=300), err
+    finally:
+        proc.kill()
+
+
+@pytest.mark.parametrize("args, status", [([], EXIT_OK), (["--sign-b", "-1"], EXIT_DIVERGED)],
+                         ids=["finished", "diverged"])
+def test_a_closed_stdout_ends_the_output_not_the_run(tmp_path, args, status):
+    code, err = _closed_pipe_run(["--no-plots", *args], tmp_path)
+    assert code == status, f"the run's own exit status, not a broken pipe's: {code}\n{err}"
+    assert "Traceback" not in err and "BrokenPipe" not in err and "Exception ignored" not in err, err
+    header = (tmp_path / "mrac_lesson.csv").read_text().splitlines()[0]
+    assert header.startswith("t,x1,x2"), "the CSV is still written"
+
+
+def test_the_notebook_copy_to_a_closed_stdout_copies_and_exits_0(tmp_path):
+    code, err = _closed_pipe_run(["notebooks", str(tmp_path / "copy")], tmp_path)
+    assert code == EXIT_OK and "Traceback" not in err and "BrokenPipe" not in err, err
+    assert (tmp_path / "copy" / "00_index.ipynb").is_file()
+
+
+@pytest.mark.skipif(not shutil.which("bash") or not shutil.which("head"), reason="needs bash and head")
+@pytest.mark.parametrize("command, status", [("--no-plots", EXIT_OK), ("--no-plots --sign-b -1", EXIT_DIVERGED),
+                                             ("notebooks copy", EXIT_OK), ("--help", EXIT_OK)],
+                         ids=["finished", "diverged", "notebooks", "help"])
+def test_piped_into_head_the_first_line_and_the_commands_status(tmp_path, command, status):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    script = f'"{sys.executable}" -m mrac_lesson {command} | head -1; echo "status=${{PIPESTATUS[0]}}"'
+    done = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=300)
+    lines = done.stdout.splitlines()
+    assert len(lines) == 2 and lines[1] == f"status={status}", done.stdout + done.stderr
+    assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr, done.stderr

@@ -11,7 +11,7 @@ import pytest
 import mrac_lesson as ml
 from mrac_lesson import (AdaptiveController, CanonicalPlant, ClosedLoop, DivergenceError, LESSON_EXAMPLE, LoopSpec,
                          MatchingError, MRACInputError, ReferenceModel)
-from mrac_lesson.core.diagnostics import Diagnostics
+from mrac_lesson.core.diagnostics import SIGNALS, Diagnostics
 from mrac_lesson.widgets.explorer import Explorer
 from mrac_lesson.topics.monitoring import simulate_polarity_flip
 from mrac_lesson.core.spec import FIELDS
@@ -22,7 +22,7 @@ OTHER_VALUE = {
     "a_p": (1.0, 1.3), "b_p": 2.5, "a_m": (4.0, 5.0), "b_m": 3.0, "sign_b": -1.0, "Gamma": (8.0, 8.0, 6.0),
     "Q": (1.0, 2.0), "x0": (0.7, -0.5), "xm0": (0.1, 0.0), "theta0": (0.0, 0.0, 0.1), "t_final": 19.0,
     "dt": 0.001, "solver": "rk45", "reference": "sine", "ref_amplitude": 1.5, "ref_frequency": 0.3, "bound": 1e9,
-    "disturbance": 0.1, "u_max": 3.0, "tau_a": 0.05,
+    "disturbance": 0.1, "u_max": 3.0, "tau_a": 0.05, "sigma_mod": 0.1,
 }
 
 
@@ -114,8 +114,7 @@ def test_batch_result():
 
 # --- read-only arrays ------------------------------------------------------------------------------------------
 
-RESULT_ARRAYS = ("t", "z", "r", "x", "xm", "e", "theta", "u", "sigma_e", "theta_tilde", "V", "V_dot",
-                 "dissipation", "mixed_term", "theta_star", "P")
+RESULT_ARRAYS = ("t", "z", "r", "x", "xm", "e", "theta", "theta_star", "P") + SIGNALS  # SIGNALS: u, ..., leakage_term
 
 
 @pytest.mark.parametrize("name", RESULT_ARRAYS)

@@ -7,8 +7,9 @@ rest. The per-run settings are those the compiled kernel can vary without a
 new ``P``: the plant (``a_p``, ``b_p``), the implemented sign ``sign_b``, the
 adaptation gain ``Gamma`` (a diagonal or a full matrix per run), the initial
 state (``x0``, ``xm0``, ``theta0``) and ``ref_amplitude``. The reference
-model and ``Q`` (hence ``P``), the horizon, the step, the shape of the command
-and the bound are shared. Each value is checked by the same rule as in
+model and ``Q`` (hence ``P``), the horizon, the step, the shape of the command,
+the bound and the options (``disturbance``, ``u_max``, ``tau_a``,
+``sigma_mod``, ...) are shared. Each value is checked by the same rule as in
 :func:`~mrac_lesson.simulate`, with the same message.
 
 Only summaries are kept per run (final state, peaks, status), so a sweep of
@@ -19,7 +20,6 @@ thousands of runs stays small in memory; rerun one case with
 from __future__ import annotations
 
 import inspect
-import sys
 import time
 from dataclasses import dataclass
 
@@ -27,7 +27,8 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 from .design import matching_parameters
-from .dynamics import BATCH_PER_RUN, BATCH_STATS, STOP_OK, BatchParams, announce_compile, rk4_batch
+from .dynamics import (BATCH_PER_RUN, BATCH_STATS, STOP_OK, BatchParams, announce_compile, in_jupyter_kernel, notice,
+                       rk4_batch)
 from .errors import MRACInputError
 from .references import as_reference, sample_reference
 from .simulation import (H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, disturbance_samples,
@@ -44,6 +45,8 @@ __all__ = ["BatchResult", "simulate_batch", "SWEEPABLE"]
 SWEEPABLE = ("a_p", "b_p", "sign_b", "Gamma", "x0", "xm0", "theta0", "ref_amplitude")
 #: Runs per chunk between progress reports.
 CHUNK = 500
+#: Seconds a sweep runs before its progress is shown.
+PROGRESS_AFTER = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,23 +159,34 @@ def _rules(n):
     }
 
 
-def _progress_printer(total, stream):
-    """A text progress bar that appears once the sweep has taken a second, and ends with the run rate."""
+def _progress_printer(total):
+    """Progress of a sweep that has run for :data:`PROGRESS_AFTER` seconds, ending with the run rate.
+
+    In a terminal: a text bar on stderr, redrawn in place. In a Jupyter kernel, where stderr reads as an
+    error and every redraw would be a line of its own: one line on stdout when the bar would appear and one
+    at the end (:func:`~mrac_lesson.dynamics.notice`).
+    """
     start = time.perf_counter()
     shown = []
+    kernel = in_jupyter_kernel()
 
     def report(done):
         elapsed = time.perf_counter() - start
-        if elapsed < 1.0 and not shown:
+        if elapsed < PROGRESS_AFTER and not shown:
             return
+        first = not shown
         shown.append(done)
+        rate = done / elapsed if elapsed > 0 else float("inf")
+        if kernel:
+            if first and done < total:
+                notice(f"mrac_lesson: sweep of {total:,} runs under way ({done:,} done after {elapsed:.1f} s)")
+            if done == total:
+                notice(f"mrac_lesson: sweep of {total:,} runs done in {elapsed:.1f} s ({rate:,.0f} runs/s)")
+            return
         width = 30
         filled = int(width * done / total)
-        rate = done / elapsed if elapsed > 0 else float("inf")
-        stream.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, {rate:,.0f} runs/s")
-        if done == total:
-            stream.write("\n")
-        stream.flush()
+        notice(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, {rate:,.0f} runs/s",
+               end="\n" if done == total else "")  # on stderr: a terminal is not a kernel
     return report
 
 
@@ -185,8 +199,9 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
     spec : LoopSpec, optional
         Shared settings (default :data:`~mrac_lesson.spec.LESSON_EXAMPLE`); its solver must be ``'rk4'``.
     progress : None, bool or callable
-        ``None`` (default): a progress bar on stderr when the sweep takes longer than a second.
-        ``False``: none. A callable is called as ``progress(done, total)`` after each chunk of runs.
+        ``None`` (default): when the sweep takes longer than a second, a progress bar on stderr (in a
+        Jupyter kernel: one line on stdout as it starts and one as it ends). ``False``: none. A callable
+        is called as ``progress(done, total)`` after each chunk of runs.
     settle_tol : float
         Tolerance of the settling time ``t_settle`` (on ``max_i |e_i|``, state units; default 0.02).
     **columns
@@ -207,9 +222,9 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
     spec = spec_from(spec)
     for name in columns:
         if name not in SWEEPABLE:
-            raise MRACInputError(name, f"is shared by every run of a sweep (it sets P, the time grid or the "
-                                       f"command): set it in spec= (LESSON_EXAMPLE.replace({name}=...)); the "
-                                       f"settings a sweep can vary are {', '.join(SWEEPABLE)}")
+            raise MRACInputError(name, f"is shared by every run of a sweep: set it in spec= "
+                                       f"(LESSON_EXAMPLE.replace({name}=...)); the settings a sweep can vary are "
+                                       f"{', '.join(SWEEPABLE)}")
     if spec.solver != "rk4":
         raise MRACInputError("solver", "sweeps use the fixed-step RK4; simulate one case with solver='rk45'")
     if not columns:
@@ -263,25 +278,26 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
     half_grid = np.linspace(0.0, t[-1], 2 * steps + 1)
     r_unit = sample_reference(as_reference(spec.reference, 1.0, spec.ref_frequency), half_grid)
     d_grid = disturbance_samples(spec, half_grid)
-    batch = BatchParams(np.ascontiguousarray(A_p), np.ascontiguousarray(b_p), np.ascontiguousarray(loop.model.A_m),
-                        float(spec.b_m), np.ascontiguousarray(loop.Pb0), np.ascontiguousarray(Gamma),
-                        np.ascontiguousarray(sign_b), np.ascontiguousarray(amplitude), loop.params.u_max,
-                        loop.params.tau_a, loop.params.order_tag)
+    # by keyword: the fields BATCH_PER_RUN one value per run, every other field of the loop's params shared
+    per_run = dict(A_p=A_p, b_p=b_p, Gamma=Gamma, sign_b=sign_b, r_scale=amplitude)
+    batch = BatchParams(**{name: np.ascontiguousarray(per_run[name], dtype=float) if name in BATCH_PER_RUN
+                           else getattr(loop.params, name) for name in BatchParams._fields})
+    tag = loop.params.order_tag
     z_final, z_rejected = np.empty_like(z0), np.empty_like(z0)
     stats = np.empty((runs, len(BATCH_STATS)))
     # one step of one run first: compiles (or loads) the kernel for these types, so that the progress bar
     # measures the sweep, not the compiler
     done = announce_compile(rk4_batch, "the sweep kernel")
     warm = batch._replace(**{name: getattr(batch, name)[:1] for name in BATCH_PER_RUN})
-    rk4_batch(z0[:1], r_unit[:3], d_grid[:3], spec.h, 1, warm, bound, settle_tol, np.empty_like(z0[:1]),
+    rk4_batch(z0[:1], r_unit[:3], d_grid[:3], spec.h, 1, warm, tag, bound, settle_tol, np.empty_like(z0[:1]),
               np.empty_like(z0[:1]), np.empty_like(stats[:1]))
     done()
     report = progress if callable(progress) else (
-        _progress_printer(runs, sys.stderr) if progress is None or progress is True else None)
+        _progress_printer(runs) if progress is None or progress is True else None)
     for lo in range(0, runs, CHUNK):
         hi = min(runs, lo + CHUNK)
         part = batch._replace(**{name: getattr(batch, name)[lo:hi] for name in BATCH_PER_RUN})
-        rk4_batch(z0[lo:hi], r_unit, d_grid, spec.h, steps, part, bound, settle_tol, z_final[lo:hi],
+        rk4_batch(z0[lo:hi], r_unit, d_grid, spec.h, steps, part, tag, bound, settle_tol, z_final[lo:hi],
                   z_rejected[lo:hi], stats[lo:hi])
         if report is not None:
             if callable(progress):

@@ -4,7 +4,8 @@
 sign ``sign_b``, the adaptation gain ``Gamma`` and the Lyapunov weight ``Q``.
 :class:`ClosedLoop` joins it to a plant and a reference model, all read from
 one :class:`~mrac_lesson.spec.LoopSpec`, solves the design equations once and
-packs the parameters of :func:`~mrac_lesson.dynamics.closed_loop_rhs`.
+packs the parameters of :func:`~mrac_lesson.dynamics.closed_loop_rhs`: the
+design's fields and the spec's options (``LoopSpec.kernel_options()``), by keyword.
 """
 
 from __future__ import annotations
@@ -77,10 +78,11 @@ class ClosedLoop:
     def __post_init__(self):
         spec = spec_from(self.spec)
         object.__setattr__(self, "spec", spec)
-        design = _design(spec.a_p, spec.b_p, spec.a_m, spec.b_m, spec.sign_b, spec.Gamma, spec.Q, spec.u_max,
-                         spec.tau_a)
-        for name, value in zip(("plant", "model", "controller", "P", "Pb0", "theta_star", "params"), design):
+        *design, fields = _design(*(getattr(spec, name) for name in DESIGN_SETTINGS))
+        for name, value in zip(("plant", "model", "controller", "P", "Pb0", "theta_star"), design):
             object.__setattr__(self, name, value)
+        object.__setattr__(self, "params", LoopParams(**fields, **spec.kernel_options(),
+                                                      order_tag=order_tag(spec.order)))
 
     @classmethod
     def from_spec(cls, spec: LoopSpec | None = None, **changes) -> "ClosedLoop":
@@ -115,9 +117,13 @@ class ClosedLoop:
         return self.spec.initial_state()
 
 
+#: The settings the design of a loop depends on (the options do not change it).
+DESIGN_SETTINGS = ("a_p", "b_p", "a_m", "b_m", "sign_b", "Gamma", "Q")
+
+
 @functools.lru_cache(maxsize=256)
-def _design(a_p, b_p, a_m, b_m, sign_b, Gamma, Q, u_max=None, tau_a=None):
-    """Plant, model, controller, ``P``, ``P b0``, ``theta*`` and the kernel parameters of one loop.
+def _design(a_p, b_p, a_m, b_m, sign_b, Gamma, Q):
+    """Plant, model, controller, ``P``, ``P b0``, ``theta*`` and the design's fields of the kernel parameters.
 
     Solved once per distinct loop and kept (the objects are immutable): an explorer that returns to a
     setting, or a caller that reruns a loop, does not solve the design again.
@@ -130,10 +136,9 @@ def _design(a_p, b_p, a_m, b_m, sign_b, Gamma, Q, u_max=None, tau_a=None):
     P = _frozen(lyapunov_matrix(model.A_m, controller.Q))
     Pb0 = _frozen(P @ input_vector(n))
     theta_star = _frozen(matching_parameters(plant.A_p, plant.b_p, model.A_m, model.b_m))
-    params = LoopParams(_frozen(plant.A_p), plant.b_p, _frozen(model.A_m), model.b_m, Pb0, controller.Gamma,
-                        controller.sign_b, float("inf") if u_max is None else float(u_max),
-                        None if tau_a is None else float(tau_a), order_tag(n))
-    return plant, model, controller, P, Pb0, theta_star, params
+    fields = dict(A_p=_frozen(plant.A_p), b_p=plant.b_p, A_m=_frozen(model.A_m), b_m=model.b_m, Pb0=Pb0,
+                  Gamma=controller.Gamma, sign_b=controller.sign_b)  # dynamics.DESIGN_FIELDS
+    return plant, model, controller, P, Pb0, theta_star, fields
 
 
 def _frozen(arr) -> np.ndarray:

@@ -12,39 +12,49 @@ For a trajectory ``z(t)`` of the closed loop :func:`compute_diagnostics` returns
   is zero for the right sign and ``2 b_p`` for the wrong one;
 * with a violation of ``12_beyond_the_theorem`` switched on (disturbance,
   saturation, actuator lag), the input the plant receives ``u_p`` and the one
-  extra term ``b_p sigma_e (u_p - u)``: ``V_dot = dissipation + mixed + extra``.
+  extra term ``b_p sigma_e (u_p - u)``: ``V_dot = dissipation + mixed + extra``;
+* with sigma-modification (``sigma_mod``), the term the leakage adds,
+  ``leakage_term = -sigma_mod |b_p| theta_tilde^T theta_hat``.
+
+Along any run ``V_dot`` is the sum of the terms ``Diagnostics.V_dot_terms``
+(:data:`~mrac_lesson.dynamics.V_DOT_TERMS`: ``dissipation + mixed_term +
+extra_term + leakage_term``). The signals and their names are those of
+:data:`~mrac_lesson.dynamics.DiagnosticBuffers`: a term added there is
+computed, checked for overflow and exposed here and on every result with no
+other change.
 
 The simulator knows ``b_p``; the controller never reads ``|b_p|``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import DiagnosticBuffers, announce_compile, lyapunov_terms_along
+from .dynamics import V_DOT_TERMS, DiagnosticBuffers, announce_compile, lyapunov_terms_along
 from .errors import MRACWarning
 from .values import ArrayValue, read_only
 
-__all__ = ["Diagnostics", "compute_diagnostics"]
+__all__ = ["Diagnostics", "compute_diagnostics", "SIGNALS"]
 
 
-@dataclass(frozen=True, eq=False)
-class Diagnostics(ArrayValue):
-    """Signals of the proof along a trajectory, one entry (or row) per sample."""
+#: The signals of the proof, by name (those of :data:`~mrac_lesson.dynamics.DiagnosticBuffers`).
+SIGNALS = DiagnosticBuffers._fields
 
-    u: np.ndarray
-    sigma_e: np.ndarray
-    theta_tilde: np.ndarray
-    V: np.ndarray
-    V_dot: np.ndarray
-    dissipation: np.ndarray
-    mixed_term: np.ndarray
-    z_dot: np.ndarray
-    u_p: np.ndarray
-    extra_term: np.ndarray
+
+def _V_dot_terms(self) -> dict:
+    """The terms whose sum is ``V_dot``, by name (:data:`~mrac_lesson.dynamics.V_DOT_TERMS`)."""
+    return {name: getattr(self, name) for name in V_DOT_TERMS}
+
+
+Diagnostics = dataclasses.make_dataclass(
+    "Diagnostics", [(name, np.ndarray) for name in SIGNALS], bases=(ArrayValue,), frozen=True, eq=False,
+    namespace={"__doc__": "Signals of the proof along a trajectory, one entry (or row) per sample: the fields "
+                          "are the buffers of ``dynamics.DiagnosticBuffers``.",
+               "V_dot_terms": property(_V_dot_terms, doc=_V_dot_terms.__doc__)})
+Diagnostics.__module__ = __name__  # pickled and shown as mrac_lesson.core.diagnostics.Diagnostics
 
 
 def compute_diagnostics(z, r, loop, d=None) -> Diagnostics:
@@ -72,17 +82,17 @@ def compute_diagnostics(z, r, loop, d=None) -> Diagnostics:
     r = np.ascontiguousarray(r, dtype=float)
     N, n = z.shape[0], loop.order
     d = np.zeros(N) if d is None else np.ascontiguousarray(d, dtype=float)
-    out = DiagnosticBuffers(z_dot=np.empty_like(z), u=np.empty(N), sigma_e=np.empty(N),
-                            theta_tilde=np.empty((N, n + 1)), V=np.empty(N), V_dot=np.empty(N),
-                            dissipation=np.empty(N), mixed_term=np.empty(N), u_p=np.empty(N),
-                            extra_term=np.empty(N))
+    rows = {"z_dot": z.shape[1:], "theta_tilde": (n + 1,)}  # the others: one number per sample
+    out = DiagnosticBuffers(**{name: np.empty((N,) + rows.get(name, ())) for name in SIGNALS})
     done = announce_compile(lyapunov_terms_along, "the Lyapunov diagnostics")
     with np.errstate(all="ignore"):
         lyapunov_terms_along(z, r, d, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star, out)
     done()
     finite_state = np.all(np.isfinite(z), axis=1)
     overflow = False
-    for name in ("V", "V_dot", "dissipation", "mixed_term", "u", "sigma_e", "u_p", "extra_term"):
+    for name in SIGNALS:
+        if name in rows:
+            continue  # z_dot and theta_tilde: finite where the state is
         values = getattr(out, name)
         bad = finite_state & ~np.isfinite(values)
         if bad.any():
@@ -92,4 +102,4 @@ def compute_diagnostics(z, r, loop, d=None) -> Diagnostics:
         warnings.warn("the Lyapunov diagnostics overflow float64 at some samples; they are nan there "
                       "(the state is finite: the magnitudes are beyond what V can represent)", MRACWarning,
                       stacklevel=3)
-    return Diagnostics(**{name: read_only(getattr(out, name)) for name in DiagnosticBuffers._fields})
+    return Diagnostics(**{name: read_only(getattr(out, name)) for name in SIGNALS})

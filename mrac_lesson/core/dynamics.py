@@ -13,7 +13,9 @@ Equations implemented by :func:`closed_loop_rhs` (derived in ``02`` and ``03_ada
 * adaptive law:               ``theta_hat_dot = -s_b Gamma omega sigma_e``
 
 ``s_b`` is the *implemented* sign (``sign_b``); the true ``b_p`` only enters
-the plant row.
+the plant row. A modification of the law, off by default, adds one term:
+
+* sigma-modification (leakage):  ``- sigma_mod Gamma theta_hat`` (``sigma_mod = None``: off).
 
 Beyond the theorem (``12_beyond_the_theorem``), three violations of its
 hypotheses, each off by default, change only what the plant receives,
@@ -24,7 +26,7 @@ hypotheses, each off by default, change only what the plant receives,
   the end of ``z = [x, x_m, theta_hat, u_a]`` (``tau_a = None``: off, no state);
 * input disturbance:    ``u_p = (u_a or sat(u)) + d(t)``.
 
-The controller's ``u = theta_hat^T omega`` and the adaptive law are unchanged.
+The controller's ``u = theta_hat^T omega`` and the adaptive law are unchanged by them.
 Every integrator, the diagnostics, the batch runner and the widgets call this
 function; it is compiled with numba and also callable from plain Python.
 
@@ -37,8 +39,13 @@ is invalidated per source file, so a kernel that calls :func:`closed_loop_rhs`
 from another file could keep running an old copy of it after an edit.
 
 The loop's parameters travel as the named tuple :class:`LoopParams` (numba
-reads it by field name), so adding a term to the law means adding a field
-here and using it in :func:`closed_loop_rhs`.
+reads it by field name). Its fields are the design's and the options of
+:class:`~mrac_lesson.spec.LoopSpec` that the kernels read
+(``spec.KERNEL_OPTIONS``), under the same names, so a new option of the law is
+a field of the spec, one line of :func:`closed_loop_rhs` (off: ``None``, and
+:func:`scaled_by` compiles it away) and one term of
+:func:`lyapunov_terms_along`'s ``V_dot`` bookkeeping (a field of
+:data:`DiagnosticBuffers`); every record, sweep and front end follows.
 """
 
 from __future__ import annotations
@@ -54,13 +61,20 @@ import numpy as np
 from numba import njit, prange, types
 from numba.extending import overload
 
+from .spec import KERNEL_OPTIONS
+
 __all__ = [
     "LoopParams",
     "BatchParams",
     "BATCH_STATS",
+    "BATCH_PER_RUN",
+    "DESIGN_FIELDS",
     "DiagnosticBuffers",
+    "V_DOT_TERMS",
     "closed_loop_rhs",
     "plant_input",
+    "scaled_by",
+    "run_params",
     "order_tag",
     "lag_states",
     "saturate",
@@ -68,6 +82,8 @@ __all__ = [
     "rk4_batch",
     "lyapunov_terms_along",
     "announce_compile",
+    "in_jupyter_kernel",
+    "notice",
     "STOP_OK",
     "STOP_NONFINITE",
     "STOP_BOUND",
@@ -79,27 +95,31 @@ STOP_OK = 0
 STOP_NONFINITE = 1
 STOP_BOUND = 2
 
-#: Parameters of one loop: float64 C-contiguous arrays and floats. ``u_max = inf`` (no saturation) and
-#: ``tau_a = None`` (no actuator lag) are the theorem's loop.
-#: ``order_tag`` is a tuple of ``n`` zeros: its length, the plant order, is part of the *type*, so numba
-#: compiles one kernel per order with loops of known length (about 1.4 times faster than loops over a
-#: run-time ``n``); make it with :func:`order_tag`.
-LoopParams = namedtuple("LoopParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b", "u_max", "tau_a",
-                                       "order_tag"])
-#: Parameters of a sweep: the per-run fields stacked along a first axis (``A_p``, ``b_p``, ``Gamma``,
-#: ``sign_b``, ``r_scale``), the reference model and the actuator shared (``A_m``, ``b_m``, ``Pb0``,
-#: ``u_max``, ``tau_a``).
-BatchParams = namedtuple("BatchParams", ["A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b", "r_scale",
-                                         "u_max", "tau_a", "order_tag"])
-#: The per-run fields of :data:`BatchParams` (the others are shared by every run).
+#: The fields of :data:`LoopParams` that the design of one loop gives (``ClosedLoop`` solves it once).
+DESIGN_FIELDS = ("A_p", "b_p", "A_m", "b_m", "Pb0", "Gamma", "sign_b")
+#: Parameters of one loop, built by keyword: the design (float64 C-contiguous arrays and floats), then the
+#: options the kernels read (``spec.KERNEL_OPTIONS``, from ``LoopSpec.kernel_options()``: ``u_max = inf``,
+#: ``tau_a = None`` and ``sigma_mod = None`` are the theorem's loop), then ``order_tag``, a tuple of ``n``
+#: zeros: its length, the plant order, is part of the *type*, so numba compiles one kernel per order with
+#: loops of known length (about 1.4 times faster than loops over a run-time ``n``); make it with
+#: :func:`order_tag`.
+LoopParams = namedtuple("LoopParams", DESIGN_FIELDS + KERNEL_OPTIONS + ("order_tag",))
+#: The per-run fields of a sweep: stacked along a first axis in :data:`BatchParams`.
 BATCH_PER_RUN = ("A_p", "b_p", "Gamma", "sign_b", "r_scale")
+#: Parameters of a sweep: the fields of :data:`LoopParams` but ``order_tag`` (given beside it: numba's
+#: parallel loop cannot take a tuple inside a tuple) and the command's scale ``r_scale``; those of
+#: :data:`BATCH_PER_RUN` hold one entry per run, the others (the reference model, the options) are shared.
+BatchParams = namedtuple("BatchParams", LoopParams._fields[:-1] + ("r_scale",))
 #: Columns of the ``stats`` array a sweep fills, one row per run (``last_over``: the last sample with
 #: ``max |e_i| > settle_tol``, -1 if none).
 BATCH_STATS = ("n_kept", "code", "peak_e", "peak_u", "h_rho", "last_over")
-#: Buffers of :func:`lyapunov_terms_along`, one row per sample.
+#: Buffers of :func:`lyapunov_terms_along`, one row per sample: the signals of the proof, by name (the
+#: diagnostics and the results take their names from here).
 DiagnosticBuffers = namedtuple("DiagnosticBuffers",
                                ["z_dot", "u", "sigma_e", "theta_tilde", "V", "V_dot", "dissipation", "mixed_term",
-                                "u_p", "extra_term"])
+                                "u_p", "extra_term", "leakage_term"])
+#: The terms whose sum is ``V_dot`` along any run: ``dissipation`` and every buffer named ``*_term``.
+V_DOT_TERMS = tuple(name for name in DiagnosticBuffers._fields if name == "dissipation" or name.endswith("_term"))
 
 
 @njit(cache=CACHE, inline="always", error_model="numpy")
@@ -149,6 +169,41 @@ def _lag_rate_impl(z, u, u_max, tau_a, n, dz):
     return rate
 
 
+def scaled_by(option, value):
+    """``option * value`` for an option that is on (a float), ``0.0`` for one that is off (``None``).
+
+    Compiled, the choice is made from the *type* of ``option``, like the actuator lag's: a loop with the
+    option off carries no trace of it (``x - 0.0`` is ``x``, and the unused ``value`` is dropped), so its
+    numbers and its speed are those of the loop without the option.
+    """
+    return 0.0 if option is None else option * value
+
+
+@overload(scaled_by)
+def _scaled_by_impl(option, value):
+    if isinstance(option, types.NoneType):
+        return lambda option, value: 0.0
+    return lambda option, value: option * value
+
+
+@njit(cache=CACHE, inline="always", error_model="numpy")
+def row_times(M, i, v, m):
+    """``(M v)_i = sum_j M[i, j] v[j]`` over ``j < m`` (``m`` from the plant order: a loop of known length)."""
+    acc = 0.0
+    for j in range(m):
+        acc += M[i, j] * v[j]
+    return acc
+
+
+@njit(cache=CACHE, inline="always", error_model="numpy")
+def dot(a, b):
+    """``a . b`` of two vectors of the same length (a plain loop, like every product in the kernels)."""
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i] * b[i]
+    return acc
+
+
 def order_tag(n: int) -> tuple:
     """The ``order_tag`` field of :data:`LoopParams` for a plant of order ``n``."""
     return (0,) * int(n)
@@ -181,14 +236,17 @@ def lag_rate(z, u, params, dz):
     _lag_rate(z, u, params.u_max, params.tau_a, len(params.order_tag), dz)
 
 
-# Not inlined by numba (LLVM inlines it into the kernels anyway, as fast): a first compile about 2 s shorter.
-@njit(cache=CACHE, error_model="numpy")
+# Inlined by numba into every kernel. Left to LLVM, it is inlined only while it is small: with an option of the
+# law on (sigma_mod) it was not, and the run took ten times as long; inlined here, an option costs what its
+# arithmetic costs, and the first compile in an environment takes a little longer (cached afterwards).
+@njit(cache=CACHE, inline="always", error_model="numpy")
 def closed_loop_rhs(z, r, params, dz, d=0.0):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.
 
     Implements the plant, the reference model, the control law and the
     sign-corrected adaptive law (see the module docstring), and the
-    violations of ``12_beyond_the_theorem`` when ``params`` switches them on.
+    violations and the modification of the law of ``12_beyond_the_theorem``
+    when ``params`` switches them on.
 
     Parameters
     ----------
@@ -227,13 +285,13 @@ def closed_loop_rhs(z, r, params, dz, d=0.0):
     dz[n - 1] += b_p * plant_input(z, u, d, params)
     dz[2 * n - 1] += b_m * r
     lag_rate(z, u, params, dz)  # u_a_dot = (sat(u) - u_a) / tau_a, with an actuator lag
-    # theta_hat_dot = -s_b Gamma omega sigma_e
+    # theta_hat_dot = -s_b Gamma omega sigma_e  (- sigma_mod Gamma theta_hat, with sigma-modification)
     gain = -sign_b * sigma_e
     for i in range(n + 1):
         acc = Gamma[i, n] * r
         for j in range(n):
             acc += Gamma[i, j] * x[j]
-        dz[2 * n + i] = gain * acc
+        dz[2 * n + i] = gain * acc - scaled_by(params.sigma_mod, row_times(Gamma, i, theta_hat, n + 1))
     return u, sigma_e
 
 
@@ -342,27 +400,41 @@ def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, ou
     return steps + 1, STOP_OK, (steps if keep_all else steps % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2), last_over
 
 
+def run_params(batch, order_tag, j):
+    """The :data:`LoopParams` of run ``j`` of a sweep: the fields of :data:`BATCH_PER_RUN` at ``j``, the rest shared."""
+    return LoopParams(order_tag=order_tag, **{name: getattr(batch, name)[j] if name in BATCH_PER_RUN
+                                              else getattr(batch, name) for name in LoopParams._fields[:-1]})
+
+
+@overload(run_params)
+def _run_params_impl(batch, order_tag, j):
+    # numba cannot loop over a record's fields: the compiled version is written out from the same list, by keyword
+    fields = ", ".join(f"{name}=batch.{name}[j]" if name in BATCH_PER_RUN else f"{name}=batch.{name}"
+                       for name in LoopParams._fields[:-1])
+    scope = {"LoopParams": LoopParams}
+    exec(f"def run_params(batch, order_tag, j):\n    return LoopParams({fields}, order_tag=order_tag)\n",
+         scope)  # noqa: S102 - the names of our own record
+    return scope["run_params"]
+
+
 @njit(cache=CACHE, parallel=True, error_model="numpy")
-def rk4_batch(z0, r_grid, d_grid, h, steps, batch, bound, settle_tol, z_final, z_rejected, stats):
+def rk4_batch(z0, r_grid, d_grid, h, steps, batch, order_tag, bound, settle_tol, z_final, z_rejected, stats):
     """:func:`rk4_run` for many loops in parallel, keeping the last state, the peaks and ``h rho`` of each.
 
     Run ``j`` uses row ``j`` of ``z0`` and of the per-run fields of ``batch``
-    (a :class:`BatchParams`). Its last kept state goes into ``z_final[j]``, the
-    state it rejected (after a stop) into ``z_rejected[j]``, and
-    ``stats[j]`` receives the columns of :data:`BATCH_STATS`. (The outputs are
+    (a :class:`BatchParams`), and the plant order's ``order_tag``. Its last
+    kept state goes into ``z_final[j]``, the state it rejected (after a stop)
+    into ``z_rejected[j]``, and ``stats[j]`` receives the columns of
+    :data:`BATCH_STATS`. (The outputs are
     plain arrays: numba's parallel loop loses writes made through a tuple's fields.)
     """
     runs = z0.shape[0]
     m = z0.shape[1]
-    order_tag = batch.order_tag
-    A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b, r_scale = (batch.A_p, batch.b_p, batch.A_m, batch.b_m, batch.Pb0,
-                                                       batch.Gamma, batch.sign_b, batch.r_scale)
-    u_max, tau_a = batch.u_max, batch.tau_a
     for j in prange(runs):
-        params = LoopParams(A_p[j], b_p[j], A_m, b_m, Pb0, Gamma[j], sign_b[j], u_max, tau_a, order_tag)
+        params = run_params(batch, order_tag, j)
         ring = np.empty((2, m))
-        kept, code, last, pe, pu, hr, lo = rk4_run(z0[j], r_grid, r_scale[j], d_grid, h, steps, params, bound,
-                                                   settle_tol, ring)
+        kept, code, last, pe, pu, hr, lo = rk4_run(z0[j], r_grid, batch.r_scale[j], d_grid, h, steps, params,
+                                                   bound, settle_tol, ring)
         for i in range(m):
             z_final[j, i] = ring[last, i]
             z_rejected[j, i] = ring[1 - last, i]
@@ -384,8 +456,10 @@ def lyapunov_terms_along(z, r, d, params, P, Q, Gamma_inv, theta_star, out):
     chain-rule ``V_dot = (P e) . e_dot + |b_p| (Gamma^-1 theta_tilde) . theta_hat_dot``,
     ``dissipation = -1/2 e^T Q e``, ``mixed = (b_p - |b_p| s_b) sigma_e theta_tilde^T omega``, the
     plant's input ``u_p`` (:func:`plant_input`) and ``extra = b_p sigma_e (u_p - u)``, the term a
-    violation of ``12_beyond_the_theorem`` adds (``V_dot = dissipation + mixed + extra``),
-    into the buffers of ``out`` (a :class:`DiagnosticBuffers`); ``d`` holds the disturbance at the samples.
+    violation of ``12_beyond_the_theorem`` adds, and ``leakage = -sigma_mod |b_p| theta_tilde^T theta_hat``,
+    the term sigma-modification adds (``V_dot`` is the sum of :data:`V_DOT_TERMS`: ``dissipation + mixed +
+    extra + leakage``), into the buffers of ``out`` (a :class:`DiagnosticBuffers`); ``d`` holds the
+    disturbance at the samples.
     :func:`mrac_lesson.diagnostics.compute_diagnostics` is the Python front end.
     """
     abs_bp = abs(params.b_p)
@@ -433,6 +507,7 @@ def lyapunov_terms_along(z, r, d, params, P, Q, Gamma_inv, theta_star, out):
         out.V_dot[k] = Pe_edot + abs_bp * tG_thdot
         out.dissipation[k] = -0.5 * eQe
         out.mixed_term[k] = coeff * out.sigma_e[k] * t_omega
+        out.leakage_term[k] = scaled_by(params.sigma_mod, -abs_bp * dot(theta_tilde, z[k, 2 * n:3 * n + 1]))
 
 
 def _cached_on_disk(kernel) -> bool:
@@ -443,10 +518,29 @@ def _cached_on_disk(kernel) -> bool:
         return False
 
 
-def _notice(text: str) -> None:
-    """One line of progress: on stderr, except in a Jupyter kernel, where stderr reads as an error and stdout is used."""
-    in_kernel = type(sys.stderr).__module__.startswith("ipykernel")
-    print(text, file=sys.stdout if in_kernel else sys.stderr, flush=True)
+def in_jupyter_kernel() -> bool:
+    """Whether this process is a Jupyter kernel (its stderr is ipykernel's stream, shown as an error in red)."""
+    return type(sys.stderr).__module__.startswith("ipykernel")
+
+
+def notice(text: str, end: str = "\n") -> None:
+    """One line of progress: on stderr, except in a Jupyter kernel, where stderr reads as an error and stdout is used.
+
+    Progress never fails a run: a stream whose reader has gone (``2>&1 | head -1``) is sent to the null
+    device, so that nothing more is written there (nor reported as an error at exit), and the run goes on.
+    """
+    stream = sys.stdout if in_jupyter_kernel() else sys.stderr
+    try:
+        print(text, file=stream, end=end, flush=True)
+    except BrokenPipeError:
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, AttributeError):
+            pass
+    except (OSError, ValueError):  # a closed stream
+        pass
 
 
 def announce_compile(kernel, what: str):
@@ -463,11 +557,11 @@ def announce_compile(kernel, what: str):
     if not cached:
         later = ("cached afterwards" if numba_cache.CACHE else
                  "no cache folder is writable, so each new process compiles again")
-        _notice(f"mrac_lesson: compiling {what} (first use in this environment, a few seconds; {later})")
+        notice(f"mrac_lesson: compiling {what} (first use in this environment, a few seconds; {later})")
     start = time.perf_counter()
 
     def done():
         elapsed = time.perf_counter() - start
         if not cached or elapsed > 2.5:  # a cache load takes about a second; more means it compiled
-            _notice(f"mrac_lesson: {what} ready in {elapsed:.1f} s")
+            notice(f"mrac_lesson: {what} ready in {elapsed:.1f} s")
     return done

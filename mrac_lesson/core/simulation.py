@@ -32,7 +32,7 @@ import numpy as np
 from scipy.integrate import RK45
 
 from .closed_loop import ClosedLoop
-from .diagnostics import Diagnostics, compute_diagnostics
+from .diagnostics import SIGNALS, Diagnostics, compute_diagnostics
 from .dynamics import STOP_BOUND, STOP_NONFINITE, announce_compile, closed_loop_rhs, rk4_run
 from .errors import DivergenceError, MRACInputError, MRACWarning
 from .references import sample_reference
@@ -92,6 +92,12 @@ class SimulationResult(ArrayValue):
     u_p, d, extra_term : ndarray
         What the plant receives, the disturbance and ``b_p sigma_e (u_p - u)``, the term the violations of
         ``12_beyond_the_theorem`` add to ``V_dot`` (``u_p = u``, ``d = 0``, ``extra_term = 0`` when they are off).
+    leakage_term : ndarray
+        ``-sigma_mod |b_p| theta_tilde^T theta_hat``, the term sigma-modification adds to ``V_dot`` (0 when off).
+    V_dot_terms : dict
+        The terms above whose sum is ``V_dot`` along the run, by name.
+    z_dot : ndarray
+        The right-hand side at the samples.
     u_a : ndarray or None
         The actuator lag's state (``None`` without a lag).
     """
@@ -163,41 +169,13 @@ class SimulationResult(ArrayValue):
     def diagnostics(self) -> Diagnostics:
         return compute_diagnostics(self.z, self.r, self.loop, self.d)
 
-    @property
-    def u(self):
-        return self.diagnostics.u
+    # u, sigma_e, theta_tilde, V, V_dot, the terms of V_dot, ...: one property per signal of the diagnostics,
+    # added below the class from their names
 
     @property
-    def sigma_e(self):
-        return self.diagnostics.sigma_e
-
-    @property
-    def theta_tilde(self):
-        return self.diagnostics.theta_tilde
-
-    @property
-    def V(self):
-        return self.diagnostics.V
-
-    @property
-    def V_dot(self):
-        return self.diagnostics.V_dot
-
-    @property
-    def dissipation(self):
-        return self.diagnostics.dissipation
-
-    @property
-    def mixed_term(self):
-        return self.diagnostics.mixed_term
-
-    @property
-    def u_p(self):
-        return self.diagnostics.u_p
-
-    @property
-    def extra_term(self):
-        return self.diagnostics.extra_term
+    def V_dot_terms(self) -> dict:
+        """The terms whose sum is ``V_dot`` (``dissipation``, ``mixed_term``, ``extra_term``, ``leakage_term``)."""
+        return self.diagnostics.V_dot_terms
 
     # summaries ------------------------------------------------------------------------------------------------
     @property
@@ -244,6 +222,16 @@ class SimulationResult(ArrayValue):
         from .export import write_csv
 
         return write_csv(self, path)
+
+
+def _signal(name):
+    return property(lambda self: getattr(self.diagnostics, name),
+                    doc=f"``{name}`` at the samples (:mod:`mrac_lesson.diagnostics`, computed on first access).")
+
+
+for _name in SIGNALS:
+    setattr(SimulationResult, _name, _signal(_name))
+del _name
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -435,7 +423,8 @@ def simulate(spec: LoopSpec | None = None, *, raise_on_divergence: bool = False,
     Plant ``x_dot = A_p x + b_p b0 u`` with ``A_p`` the companion matrix of
     ``a_p`` (last row ``[-a_1, ..., -a_n]``), model ``x_m_dot = A_m x_m +
     b_m b0 r`` from ``a_m``, law ``u = theta_hat^T omega``,
-    ``theta_hat_dot = -s_b Gamma omega e^T P b0`` with ``A_m^T P + P A_m = -Q``.
+    ``theta_hat_dot = -s_b Gamma omega e^T P b0`` with ``A_m^T P + P A_m = -Q`` (``- sigma_mod Gamma theta_hat``
+    with sigma-modification).
 
     Parameters
     ----------
@@ -446,8 +435,9 @@ def simulate(spec: LoopSpec | None = None, *, raise_on_divergence: bool = False,
     **changes
         Any setting of :class:`~mrac_lesson.spec.LoopSpec`: ``a_p, b_p, a_m, b_m, sign_b, Gamma, Q, x0,
         xm0, theta0, t_final, dt, solver, reference, ref_amplitude, ref_frequency, bound``, and the
-        violations of ``12_beyond_the_theorem`` ``disturbance, u_max, tau_a`` (off by default). An unknown
-        keyword is an :class:`~mrac_lesson.errors.MRACInputError` naming it.
+        options of ``12_beyond_the_theorem``, off by default (``spec.OPTIONS``: violations of the theorem's
+        hypotheses and modifications of the law). An unknown keyword is an
+        :class:`~mrac_lesson.errors.MRACInputError` naming it.
 
     Returns
     -------

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import inspect
+import types
 import warnings
 from dataclasses import dataclass, field
 
@@ -28,11 +29,12 @@ from .errors import MRACInputError, MRACWarning
 from .design import require_hurwitz
 from .references import REFERENCE_KINDS, as_disturbance, as_reference
 from .systems import companion_matrix
-from .validation import (as_bound, as_finite_scalar, as_finite_vector, as_gain, as_positive_scalar, as_sign,
-                         as_spd_matrix, short_repr)
+from .validation import (as_bound, as_finite_scalar, as_finite_vector, as_gain, as_nonnegative_scalar,
+                         as_positive_scalar, as_sign, as_spd_matrix, short_repr)
 
 __all__ = ["LoopSpec", "LESSON_EXAMPLE", "SOLVERS", "DEFAULT_BOUND", "MAX_STEPS", "MAX_TRAJECTORY_BYTES",
-           "spec_signature", "with_spec_signature", "spec_from", "check_keywords", "FIELDS"]
+           "spec_signature", "with_spec_signature", "spec_from", "check_keywords", "FIELDS", "FIELD_INFO", "OPTIONS",
+           "KERNEL_OPTIONS", "require_lesson_loop"]
 
 SOLVERS = ("rk4", "rk45")
 #: A run stops when a component of z exceeds this magnitude (or turns non-finite).
@@ -45,6 +47,38 @@ MAX_TRAJECTORY_BYTES = 2 * 1024 ** 3
 SAMPLES_PER_PERIOD = 20
 
 
+def _setting(default, text: str, **cli):
+    """A field of :class:`LoopSpec` with its help text (the command line's ``--help``) and, for the command line,
+    ``vector=True`` (several numbers), ``choices=`` or ``metavar=``."""
+    return field(default=default, metadata=dict(help=text, **cli))
+
+
+def _option(text: str, check, kind: str, kernel: bool = True, kernel_off=None):
+    """A field of :class:`LoopSpec` that switches on something beyond the lesson's loop; off (``None``) by default.
+
+    ``check(value, name)`` is its rule: the clean value, or ``None`` for off (it is called on ``None`` too).
+    ``kind`` is ``"violation"`` (a hypothesis of the theorem broken on purpose) or ``"law"`` (a modification of
+    the adaptive law). ``kernel``: the compiled right-hand side reads it from ``LoopParams`` under the same
+    name, as ``kernel_off`` when it is off (see :meth:`LoopSpec.kernel_options`).
+    """
+    return field(default=None, metadata=dict(help=text, check=check, kind=kind, kernel=kernel,
+                                             kernel_off=kernel_off))
+
+
+def _positive_or_off(value, name):
+    return None if value is None else as_positive_scalar(value, name)
+
+
+def _nonnegative_or_off(value, name):
+    return None if value is None else as_nonnegative_scalar(value, name) or None  # 0 is off
+
+
+def _disturbance_or_off(value, name):
+    if value is None or callable(value):
+        return value  # a callable is checked on its samples (as_disturbance)
+    return as_finite_scalar(value, name) or None  # 0 is no disturbance
+
+
 def _tuple(arr: np.ndarray):
     return tuple(float(v) for v in arr) if arr.ndim == 1 else tuple(_tuple(row) for row in arr)
 
@@ -52,6 +86,10 @@ def _tuple(arr: np.ndarray):
 @dataclass(frozen=True)
 class LoopSpec:
     """Everything that defines one run of the sign-corrected MRAC loop; the default is the lesson's example.
+
+    The last settings are the options (:data:`OPTIONS`), each off (``None``) by default and in the lesson's
+    example: violations of the theorem's hypotheses and modifications of the adaptive law, taught in
+    ``12_beyond_the_theorem``.
 
     Parameters
     ----------
@@ -81,35 +119,38 @@ class LoopSpec:
         Amplitude of ``r`` (scales every kind, callables too) and frequency in Hz of the periodic kinds.
     bound : float
         A run stops when a component of the state exceeds it in magnitude (``inf``: only on non-finite values).
-    disturbance : None, float or callable
-        Input disturbance ``d(t)`` added to what the plant receives (``12_beyond_the_theorem``); ``None``: none.
-    u_max : None or float
-        Actuator limit: the plant receives ``clip(u, -u_max, u_max)``; ``None``: no limit.
-    tau_a : None or float
-        Time constant in s of an unmodeled first-order actuator lag (one more state ``u_a``, from 0);
-        ``None``: no lag. The three are violations of the theorem's hypotheses, off in the lesson's example.
     """
 
-    a_p: tuple = (1.0, 1.2)
-    b_p: float = 2.0
-    a_m: tuple = (4.0, 4.0)
-    b_m: float = 4.0
-    sign_b: float = 1.0
-    Gamma: object = None
-    Q: object = None
-    x0: object = None
-    xm0: object = None
-    theta0: object = None
-    t_final: float = 20.0
-    dt: float = 0.002
-    solver: str = "rk4"
-    reference: object = "step"
-    ref_amplitude: float = 1.0
-    ref_frequency: float = 0.2
-    bound: float = DEFAULT_BOUND
-    disturbance: object = None
-    u_max: object = None
-    tau_a: object = None
+    a_p: tuple = _setting((1.0, 1.2), "plant coefficients a1 ... an; last row of A_p = [-a1 ... -an]", vector=True)
+    b_p: float = _setting(2.0, "plant gain b_p, nonzero")
+    a_m: tuple = _setting((4.0, 4.0), "reference-model coefficients (A_m must be Hurwitz)", vector=True)
+    b_m: float = _setting(4.0, "reference-model gain b_m")
+    sign_b: float = _setting(1.0, "sign s_b implemented by the law, +1 or -1", metavar="{+1,-1}")
+    Gamma: object = _setting(None, "adaptation gain: one number g (g I), n+1 diagonal entries, or (n+1)^2 entries "
+                                   "row by row", vector=True)
+    Q: object = _setting(None, "Lyapunov weight: one number, n diagonal entries, or n^2 entries row by row",
+                         vector=True)
+    x0: object = _setting(None, "plant initial state", vector=True)
+    xm0: object = _setting(None, "model initial state", vector=True)
+    theta0: object = _setting(None, "initial estimate theta_hat(0), n+1 values", vector=True)
+    t_final: float = _setting(20.0, "horizon in s")
+    dt: float = _setting(0.002, "RK4 step in s (RK45 reports on the same grid)")
+    solver: str = _setting("rk4", "rk4 (fixed step) or rk45 (adaptive)", choices=SOLVERS)
+    reference: object = _setting("step", "command r(t)", choices=REFERENCE_KINDS)
+    ref_amplitude: float = _setting(1.0, "amplitude of r")
+    ref_frequency: float = _setting(0.2, "frequency of r in Hz (periodic commands)")
+    bound: float = _setting(DEFAULT_BOUND, "stop when a state exceeds this magnitude")
+    # the options: each off (None) by default, each checked by its own rule, the kind says what it changes
+    disturbance: object = _option("input disturbance d added to what the plant receives: a number (from Python "
+                                  "also a callable d(t)); 0 is none", _disturbance_or_off, "violation",
+                                  kernel=False)
+    u_max: object = _option("actuator limit: the plant receives clip(u, -u_max, u_max)", _positive_or_off,
+                            "violation", kernel_off=float("inf"))
+    tau_a: object = _option("time constant in s of an unmodeled first-order actuator lag (one more state u_a, "
+                            "from 0)", _positive_or_off, "violation")
+    sigma_mod: object = _option("sigma-modification (leakage): theta_hat_dot gets the term -sigma_mod Gamma "
+                                "theta_hat, which pulls the estimate back towards 0; a number >= 0, 0 is none",
+                                _nonnegative_or_off, "law")
     _steps: int = field(init=False, repr=False, compare=False)
     _command: object = field(init=False, repr=False, compare=False)
     _disturbance: object = field(init=False, repr=False, compare=False)
@@ -135,11 +176,8 @@ class LoopSpec:
                 put(name, _tuple(as_spd_matrix(value, name, size)))
         bound = as_bound(self.bound)
         put("bound", bound)
-        for name in ("u_max", "tau_a"):
-            if getattr(self, name) is not None:
-                put(name, as_positive_scalar(getattr(self, name), name))
-        if self.disturbance is not None and not callable(self.disturbance):
-            put("disturbance", as_finite_scalar(self.disturbance, "disturbance") or None)  # 0 is no disturbance
+        for name in OPTIONS:  # each by the rule that sits with its field; None (off) stays None
+            put(name, _FIELD_INFO[name]["check"](getattr(self, name), name))
         put("_disturbance", as_disturbance(self.disturbance))  # a callable: checked here
         for name, size in (("x0", n), ("xm0", n), ("theta0", n + 1)):
             value = getattr(self, name)
@@ -204,9 +242,13 @@ class LoopSpec:
 
     @property
     def bytes_per_sample(self) -> int:
-        """Memory of one kept sample: the state, its derivative and the signals of the proof (float64)."""
+        """Memory of one kept sample: the state, its derivative and the signals of the proof (float64).
+
+        ``z``, ``z_dot``, ``theta_tilde`` and 12 numbers: ``t``, ``r``, ``d`` and the 9 scalar buffers of
+        ``dynamics.DiagnosticBuffers`` (a test keeps the count equal to the record's).
+        """
         n = self.order
-        return 8 * (2 * self.state_size + (n + 1) + 11)
+        return 8 * (2 * self.state_size + (n + 1) + 12)
 
     @property
     def state_size(self) -> int:
@@ -245,9 +287,23 @@ class LoopSpec:
         return self._disturbance
 
     @property
+    def options_on(self) -> tuple:
+        """The options of :data:`OPTIONS` this spec switches on, by setting name (``()`` for the lesson's loop)."""
+        return tuple(name for name in OPTIONS if getattr(self, name) is not None)
+
+    @property
     def violations(self) -> tuple:
         """The theorem's hypotheses this spec breaks on purpose (``12_beyond_the_theorem``), by setting name."""
-        return tuple(name for name in ("disturbance", "u_max", "tau_a") if getattr(self, name) is not None)
+        return tuple(name for name in self.options_on if _FIELD_INFO[name]["kind"] == "violation")
+
+    def kernel_options(self) -> dict:
+        """The options as the compiled right-hand side reads them (fields of ``dynamics.LoopParams``).
+
+        An option that is off is its field's ``kernel_off`` value: ``None`` for most, so that numba compiles
+        the loop without a trace of it (``u_max``: ``inf``, no limit).
+        """
+        return {name: _FIELD_INFO[name]["kernel_off"] if getattr(self, name) is None else float(getattr(self, name))
+                for name in KERNEL_OPTIONS}
 
     @property
     def sign_mismatch(self) -> bool:
@@ -266,6 +322,23 @@ class LoopSpec:
 
 
 FIELDS = tuple(f.name for f in dataclasses.fields(LoopSpec) if f.init)
+_FIELD_INFO = {f.name: f.metadata for f in dataclasses.fields(LoopSpec) if f.init}
+#: Each setting's entry, as written with its field in :class:`LoopSpec` (read-only): its ``help`` text; for the
+#: command line ``vector`` (several numbers), ``choices`` or ``metavar``; for an option its ``check``, ``kind``,
+#: ``kernel`` and ``kernel_off`` (see ``_option``).
+FIELD_INFO = types.MappingProxyType({name: types.MappingProxyType(dict(info)) for name, info in _FIELD_INFO.items()})
+#: The options: settings that switch on something beyond the lesson's loop, off (``None``) by default.
+#: Kind ``"violation"``: a hypothesis of the theorem broken on purpose; kind ``"law"``: a modification of the
+#: adaptive law. An environment that runs the lesson's loop only refuses them (:func:`require_lesson_loop`).
+OPTIONS = tuple(name for name, info in _FIELD_INFO.items() if "kind" in info)
+#: The options the compiled right-hand side reads from its parameters (the disturbance travels as samples).
+KERNEL_OPTIONS = tuple(name for name in OPTIONS if _FIELD_INFO[name]["kernel"])
+
+if "Parameters" in (LoopSpec.__doc__ or ""):  # (python -OO drops docstrings, dataclass writes its own)
+    LoopSpec.__doc__ = LoopSpec.__doc__.rstrip() + "\n" + "".join(  # the options' entries, from each field's help
+        f"    {name} : None or float\n        "
+        f"{'A violation' if _FIELD_INFO[name]['kind'] == 'violation' else 'A modification of the law'}: "
+        f"{_FIELD_INFO[name]['help']}.\n" for name in OPTIONS)
 
 
 def _default_value(name: str, n: int) -> tuple:
@@ -303,6 +376,20 @@ def check_keywords(changes, allowed=FIELDS, entry: str = "LoopSpec") -> None:
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise MRACInputError(str(name), f"is not a setting of {entry}{hint}; the settings are "
                                             f"{', '.join(allowed)}")
+
+
+def require_lesson_loop(spec: LoopSpec, environment: str, implements=()) -> None:
+    """Refuse a spec that switches on an option ``environment`` does not implement (all of them but ``implements``).
+
+    The one guard of the environments that run the lesson's loop only (the plain script, the symbolic and
+    block-diagram environments, the cross-check). It reads the options from the fields of :class:`LoopSpec`
+    (:data:`OPTIONS`), so an option added there is refused here with no change.
+    """
+    missing = [name for name in spec.options_on if name not in implements]
+    if missing:
+        raise MRACInputError(missing[0], f"{environment} runs the lesson's loop only, without the options "
+                                         f"({', '.join(OPTIONS)}): leave {' and '.join(missing)} unset there "
+                                         "(ml.simulate runs every option)")
 
 
 def spec_from(spec=None, changes=None) -> LoopSpec:

@@ -24,6 +24,7 @@ __all__ = [
     "as_finite_vector",
     "as_finite_scalar",
     "as_positive_scalar",
+    "as_nonnegative_scalar",
     "as_gain",
     "as_bound",
     "as_sign",
@@ -111,6 +112,14 @@ def as_positive_scalar(value, parameter: str) -> float:
     if num <= 0.0:
         raise MRACInputError(parameter, f"must be positive, got {num:g}")
     return num
+
+
+def as_nonnegative_scalar(value, parameter: str) -> float:
+    """``value`` as a finite float of at least zero."""
+    num = as_finite_scalar(value, parameter)
+    if num < 0.0:
+        raise MRACInputError(parameter, f"must be zero or positive, got {num:g}")
+    return num + 0.0  # -0.0 is 0
 
 
 def as_gain(value, parameter: str) -> float:

@@ -43,7 +43,7 @@ import numpy as np
 from ..core.closed_loop import ClosedLoop
 from ..core.errors import MRACInputError
 from ..core.references import sample_reference
-from ..core.spec import LoopSpec, spec_from
+from ..core.spec import LoopSpec, require_lesson_loop, spec_from
 
 __all__ = ["BLOCKS", "SIGNALS", "METHOD", "RTOL", "ATOL", "names", "loop_blocks", "loop_system",
            "simulate_block_diagram", "BlockDiagramRun", "lyapunov_P"]
@@ -77,11 +77,15 @@ def lyapunov_P(A_m, Q) -> np.ndarray:
 
 
 def _loop_of(spec) -> ClosedLoop:
+    """The loop of ``spec``; the blocks wire the lesson's loop only, so a spec with an option on is refused."""
     if isinstance(spec, ClosedLoop):
-        return spec
-    if spec is None or isinstance(spec, LoopSpec):
-        return ClosedLoop(spec_from(spec, {}))
-    raise MRACInputError("spec", f"must be a LoopSpec or a ClosedLoop, got {type(spec).__name__}")
+        loop = spec
+    elif spec is None or isinstance(spec, LoopSpec):
+        loop = ClosedLoop(spec_from(spec, {}))
+    else:
+        raise MRACInputError("spec", f"must be a LoopSpec or a ClosedLoop, got {type(spec).__name__}")
+    require_lesson_loop(loop.spec, "the block diagram (python-control)")
+    return loop
 
 
 @dataclass(frozen=True)
@@ -108,7 +112,7 @@ def loop_blocks(spec=None, error_inputs=("x", "-x_m")) -> LoopBlocks:
     Parameters
     ----------
     spec : LoopSpec or ClosedLoop, optional
-        Default: the lesson's example.
+        Default: the lesson's example. A spec that switches on an option (``spec.OPTIONS``) is refused.
     error_inputs : pair of str
         The summing junction's inputs, ``('x', '-x_m')`` for ``e = x - x_m``.
         Another pair (``('x_m', '-x')``) wires a wrong loop, for the exercise
@@ -206,7 +210,7 @@ def simulate_block_diagram(spec=None, method=METHOD, rtol=RTOL, atol=ATOL, error
         Default: the lesson's example; ``**changes`` are LoopSpec settings.
     """
     spec = spec_from(spec, changes)
-    loop = ClosedLoop(spec)
+    loop = _loop_of(spec)
     n = spec.order
     start = time.perf_counter()
     system = loop_system(loop, error_inputs)

@@ -54,13 +54,13 @@ from ..core.diagnostics import compute_diagnostics
 from ..core.errors import MRACInputError
 from .plain_loop import plain_mrac_rk4
 from ..core.simulation import RK45_ATOL, RK45_RTOL, simulate
-from ..core.spec import LESSON_EXAMPLE, LoopSpec, spec_from
+from ..core.spec import LESSON_EXAMPLE, OPTIONS, LoopSpec, require_lesson_loop, spec_from
 
-__all__ = ["ENVIRONMENTS", "ROLES", "METHODS", "TOLERANCES", "RHS_TOLERANCE", "SYMBOLIC_METHOD", "SYMBOLIC_RTOL",
-           "SYMBOLIC_ATOL", "standard_cases", "EnvironmentRun", "CheckRow", "CrossCheck", "run_environment",
-           "compiled_rhs", "deviation", "cross_check", "rhs_check", "table_text", "plot_error_overlay",
-           "plot_deviations", "common_table", "write_table", "plain_script_table", "write_plain_script_csv",
-           "csv_column_differences"]
+__all__ = ["ENVIRONMENTS", "ROLES", "METHODS", "IMPLEMENTS", "TOLERANCES", "RHS_TOLERANCE", "SYMBOLIC_METHOD",
+           "SYMBOLIC_RTOL", "SYMBOLIC_ATOL", "standard_cases", "EnvironmentRun", "CheckRow", "CrossCheck",
+           "run_environment", "compiled_rhs", "deviation", "cross_check", "rhs_check", "table_text",
+           "plot_error_overlay", "plot_deviations", "common_table", "write_table", "plain_script_table",
+           "write_plain_script_csv", "csv_column_differences"]
 
 #: The environments, the compiled core (the reference) second.
 ENVIRONMENTS = ("plain script", "compiled", "adaptive solver", "block diagram", "symbolic")
@@ -83,6 +83,8 @@ METHODS = {
     "block diagram": "python-control, DOP853, rtol 1e-10, atol 1e-12",
     "symbolic": f"sympy + {SYMBOLIC_METHOD}, rtol {SYMBOLIC_RTOL:g}, atol {SYMBOLIC_ATOL:g}",
 }
+#: The options of LoopSpec (``spec.OPTIONS``) each environment implements; the others refuse a spec that sets one.
+IMPLEMENTS = {name: OPTIONS if name in ("compiled", "adaptive solver") else () for name in ENVIRONMENTS}
 #: Tolerance of each environment against the compiled core, relative to max(1, max |z_core|).
 TOLERANCES = {"plain script": 1e-12, "compiled": 0.0, "adaptive solver": 1e-6, "block diagram": 1e-6,
               "symbolic": 1e-6}
@@ -192,6 +194,7 @@ class CrossCheck:
 # --- the environments ---------------------------------------------------------------------------------------
 
 def _plain(spec: LoopSpec, loop: ClosedLoop):
+    require_lesson_loop(spec, "the plain script (mrac_lesson.plain_loop)")  # it takes numbers, not a spec
     n = spec.order
     z0 = spec.initial_state()
     if np.any(z0[n:] != 0.0):
@@ -228,11 +231,13 @@ def run_environment(name: str, spec: LoopSpec | None = None, **changes) -> Envir
     ------
     MRACInputError
         For an unknown environment, or settings an environment cannot take
-        (the plain script starts ``x_m`` and ``theta_hat`` at zero).
+        (an option it does not implement, :data:`IMPLEMENTS`; the plain script
+        starts ``x_m`` and ``theta_hat`` at zero).
     """
     spec = spec_from(spec, changes)
     if name not in ENVIRONMENTS:
         raise MRACInputError("environment", f"must be one of {', '.join(ENVIRONMENTS)}, got {name!r}")
+    require_lesson_loop(spec, f"the {name} environment", IMPLEMENTS[name])
     loop = ClosedLoop(spec)
     if name == "compiled":
         simulate(spec.replace(t_final=min(spec.t_final, 10 * spec.h)))   # first use: compile or load the kernel
@@ -316,12 +321,11 @@ def cross_check(spec: LoopSpec | None = None, case: str | None = None, environme
         ``rows`` holds one :class:`CheckRow` per environment (the core's own row has deviation 0).
     """
     spec = spec_from(spec, changes)
-    if spec.violations:
-        raise MRACInputError(spec.violations[0], "the other environments implement the theorem's loop only: "
-                                                 "leave disturbance, u_max and tau_a unset for the cross-check")
     unknown = [name for name in environments if name not in ENVIRONMENTS]
     if unknown:
         raise MRACInputError("environments", f"unknown {unknown}; the environments are {', '.join(ENVIRONMENTS)}")
+    for name in environments:  # before any run: an option one of them does not implement
+        require_lesson_loop(spec, f"the {name} environment of the cross-check", IMPLEMENTS[name])
     if case is None:
         case = ", ".join(f"{k} = {v}" for k, v in spec.changes().items()) or "lesson example"
     names = [name for name in ENVIRONMENTS if name in environments or name == "compiled"]

@@ -37,6 +37,7 @@ import numpy as np
 import sympy as sp
 
 from ..core.errors import MRACInputError
+from ..core.spec import require_lesson_loop
 from ..core.validation import as_order
 
 __all__ = ["companion", "input_vector", "symbols_of_order", "matching_parameters", "error_model", "ErrorModel",
@@ -417,7 +418,9 @@ def rhs_function(spec) -> SymbolicRHS:
     Parameters
     ----------
     spec : LoopSpec
+        The lesson's loop: a spec that switches on an option (``spec.OPTIONS``) is refused, naming it.
     """
+    require_lesson_loop(spec, "the symbolic environment (sympy)")
     z_dot, z, par = closed_loop_rhs(spec.order)
     n = spec.order
     P = lyapunov_matrix(spec.a_m, spec.Q_matrix)
