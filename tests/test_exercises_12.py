@@ -17,7 +17,8 @@ RIGHT = {
     "disturbance_extra_term": -2.0 * (0.2 / 8) * 0.3,
     "windup_rate": -1.0 * 5.0 * 1.0 * ((0.8 - 1.0) / 8),
     "slower_lag_boundary": 0.8 / 0.4,
-    "leakage_term": lambda theta_tilde, theta_hat, sigma_l, b_p: -sigma_l * abs(b_p) * theta_tilde @ theta_hat,
+    "leakage_term": lambda theta_tilde, theta_hat, theta_bar, sigma_l, b_p: (
+        -sigma_l * abs(b_p) * theta_tilde @ (theta_hat - theta_bar)),
 }
 
 #: The words each typical wrong answer's message must contain (the mistake named, not just "wrong").
@@ -25,7 +26,8 @@ WRONG_MESSAGES = {
     "disturbance_extra_term": ["the sign is not", "left out b_p", "2 b_p", "cancels only the mixed term"],
     "windup_rate": ["sign is off", "theta_x1", "e_1"],
     "slower_lag_boundary": ["DOWN", "tau_a = 0.2", "too small"],
-    "leakage_term": ["sign is off", "sign is off", "theta_tilde", "function"],
+    "leakage_term": ["sign is off", "sign is off", "section 2b's term", "theta_bar = theta*", "four arguments",
+                     "function"],
 }
 
 UNREADABLE = ["banana", None, [1.0, 2.0], {"x": 1}, float("nan"), True]
@@ -80,7 +82,7 @@ def test_leakage_function_that_raises_or_returns_a_vector_gets_words():
     def broken(theta_tilde, theta_hat, sigma_l, b_p):
         raise RuntimeError("oops")
 
-    for answer in (broken, lambda tt, th, s, b: -s * abs(b) * tt * th, lambda tt, th, s, b: None):
+    for answer in (broken, lambda tt, th, tb, s, b: -s * abs(b) * tt * (th - tb), lambda tt, th, tb, s, b: None):
         verdict = check("leakage_term", answer)
         assert verdict.correct is False and verdict.message
 
@@ -113,5 +115,22 @@ def test_more_typical_mistakes_are_named():
     assert "you multiplied" in check("slower_lag_boundary", 0.8 * 0.4).message          # 0.8 x tau_a
     assert "divide it by tau_a" in check("slower_lag_boundary", 0.8).message           # the product itself
     assert "sigma_e alone" in check("disturbance_extra_term", 0.025).message
-    verdict = check("leakage_term", lambda theta_tilde, theta_hat: 0.0)                 # two arguments, not four
+    verdict = check("leakage_term", lambda theta_tilde, theta_hat: 0.0)                 # two arguments, not five
     assert verdict.correct is False and "stopped with an error" in verdict.message, verdict.message
+    plus = lambda tt, th, tb, s, b: -s * abs(b) * tt @ (th + tb)                       # the prior's sign slipped
+    assert "not theta_hat + theta_bar" in check("leakage_term", plus).message
+    both_hat = lambda tt, th, tb, s, b: -s * abs(b) * (th - tb) @ (th - tb)            # theta_tilde replaced too
+    assert "one factor is theta_tilde" in check("leakage_term", both_hat).message
+
+
+def test_the_leak_towards_zero_is_the_prior_at_zero():
+    # section 2b's term (leakage_term of a result) is the exercise's answer with theta_bar = 0
+    import numpy as np
+    import mrac_lesson as ml
+
+    leak = ex12.solve_leakage_term()
+    hum = lambda t: 0.3 * np.sin(2 * np.pi * 0.3 * t)
+    res = ml.simulate(disturbance=hum, sigma_mod=0.01, t_final=5.0)
+    k = res.t.size // 2
+    assert leak(res.theta_tilde[k], res.theta[k], np.zeros(3), 0.01, res.spec.b_p) == pytest.approx(
+        res.leakage_term[k], rel=1e-12)

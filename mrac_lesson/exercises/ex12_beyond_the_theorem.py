@@ -1,5 +1,6 @@
 """Exercises of ``12_beyond_the_theorem``: the disturbance's extra term, the wind-up rate under saturation,
-the stability boundary of a slower actuator lag, and the term a sigma-modification (leakage) adds to ``V_dot``.
+the stability boundary of a slower actuator lag, and the term a leakage towards a prior guess adds to ``V_dot``
+(section 2b of the notebook derives the leakage towards zero, sigma-modification).
 
 Every checker compares with numbers the package computes (the diagnostics at a state, a simulation, the
 linearisation of :mod:`mrac_lesson.violations`, the loop's ``Gamma``), never with a hard-coded result. Each
@@ -201,57 +202,85 @@ register(Exercise(
 ))
 
 
-# -- 4. transfer: what leakage (sigma-modification) adds to V_dot -----------------------------------------------
-def _leak_chain_rule(theta_tilde, theta_hat, sigma_l, loop) -> float:
-    """``dV/dtheta_hat . (-sigma_l Gamma theta_hat)`` with the package's V gradient ``|b_p| Gamma^-1 theta_tilde``."""
+# -- 4. transfer: leakage towards a prior guess instead of towards zero ---------------------------------------------
+def _leak_chain_rule(theta_tilde, theta_hat, theta_bar, sigma_l, loop) -> float:
+    """``dV/dtheta_hat . (-sigma_l Gamma (theta_hat - theta_bar))`` with the package's V gradient
+    ``|b_p| Gamma^-1 theta_tilde``."""
     grad = abs(loop.plant.b_p) * np.linalg.solve(loop.Gamma, theta_tilde)
-    return float(grad @ (-sigma_l * loop.Gamma @ theta_hat))
+    return float(grad @ (-sigma_l * loop.Gamma @ (theta_hat - theta_bar)))
+
+
+def _positional_arity(func) -> int | None:
+    """How many positional arguments ``func`` takes (None when it takes any number or cannot be told)."""
+    import inspect
+
+    try:
+        params = inspect.signature(func).parameters.values()
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is p.VAR_POSITIONAL for p in params):
+        return None
+    return sum(p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in params)
 
 
 def _check_leak(answer):
     if not callable(answer):
-        return False, ("give a function leak(theta_tilde, theta_hat, sigma_l, b_p) that returns the added term, "
-                       "e.g. lambda theta_tilde, theta_hat, sigma_l, b_p: ...")
+        return False, ("give a function leak(theta_tilde, theta_hat, theta_bar, sigma_l, b_p) that returns the added "
+                       "term, e.g. lambda theta_tilde, theta_hat, theta_bar, sigma_l, b_p: ...")
+    if _positional_arity(answer) == 4:
+        return False, ("your function takes four arguments, like the leak towards zero of section 2b; the leak towards "
+                       "a prior also needs theta_bar: leak(theta_tilde, theta_hat, theta_bar, sigma_l, b_p)")
     ml = _ml()
     loop = ml.ClosedLoop.from_spec(b_p=LEAK_B_P, sign_b=-1.0, Gamma=[8.0, 3.0, 5.0])
     rng = np.random.default_rng(12)
     for _ in range(5):
         theta_hat = rng.normal(size=3) * 2
+        theta_bar = loop.theta_star + rng.normal(size=3)          # a prior guess, not theta* itself
         theta_tilde = theta_hat - loop.theta_star
-        right = _leak_chain_rule(theta_tilde, theta_hat, LEAK_SIGMA, loop)
+        right = _leak_chain_rule(theta_tilde, theta_hat, theta_bar, LEAK_SIGMA, loop)
         try:
-            returned = answer(theta_tilde, theta_hat, LEAK_SIGMA, LEAK_B_P)
+            returned = answer(theta_tilde, theta_hat, theta_bar, LEAK_SIGMA, LEAK_B_P)
         except Exception as exc:  # a reader's function may fail in any way: say so in words
             said = str(exc).strip() or "no message"
             return False, (f"your function stopped with an error when called as leak(theta_tilde, theta_hat, "
-                           f"sigma_l, b_p) with three-vectors and two numbers ({said}); it must take those four "
-                           "arguments and return one number")
+                           f"theta_bar, sigma_l, b_p) with three three-vectors and two numbers ({said}); it must take "
+                           "those five arguments and return one number")
         got, problem = _as_number(returned, "the term")
         if problem:
             return False, problem
         if not np.isclose(got, right, rtol=1e-6, atol=1e-12):
+            scale = -LEAK_SIGMA * abs(LEAK_B_P)
             if np.isclose(got, -right, rtol=1e-6):
                 return False, ("the sign is off: either the leakage's minus sign got lost, or you wrote b_p where V "
                                "has |b_p| (the check uses b_p = -2, where the two differ)")
             if np.isclose(got, right / abs(LEAK_B_P), rtol=1e-6):
                 return False, ("you left out |b_p|: the estimates' part of V is |b_p|/2 theta_tilde' Gamma^-1 "
                                "theta_tilde, so its gradient carries |b_p| (the check uses b_p = -2)")
-            if np.isclose(got, -LEAK_SIGMA * abs(LEAK_B_P) * theta_tilde @ theta_tilde, rtol=1e-6):
-                return False, ("the leak in the law is -sigma_l Gamma theta_hat, the estimate itself, so the second "
-                               "factor is theta_hat, not theta_tilde")
-            if np.isclose(got, -LEAK_SIGMA * abs(LEAK_B_P) * theta_hat @ theta_hat, rtol=1e-6):
-                return False, "V measures theta_tilde = theta_hat - theta*, so one factor is theta_tilde, not theta_hat"
-            return False, (f"at theta_hat = {np.round(theta_hat, 3)} the term is {right:.4g}, you gave {got:.4g}; "
-                           "differentiate |b_p|/2 theta_tilde' Gamma^-1 theta_tilde along -sigma_l Gamma theta_hat")
-    return True, ("-sigma_l |b_p| theta_tilde' theta_hat; Gamma cancels. Since theta_hat = theta_tilde + theta*, "
-                  "it is at most -sigma_l |b_p| |theta_tilde| (|theta_tilde| - |theta*|): negative once the estimates "
-                  "have drifted farther than |theta*|, which bounds the drift")
+            if np.isclose(got, scale * theta_tilde @ theta_hat, rtol=1e-6):
+                return False, ("that is section 2b's term, the leak towards zero; this leak pulls towards theta_bar, "
+                               "so the second factor is theta_hat - theta_bar")
+            if np.isclose(got, scale * theta_tilde @ theta_tilde, rtol=1e-6):
+                return False, ("that holds only for theta_bar = theta*, where theta_hat - theta_bar = theta_tilde; the "
+                               "check uses a prior that is not theta*: keep theta_hat - theta_bar")
+            if np.isclose(got, scale * theta_tilde @ (theta_hat + theta_bar), rtol=1e-6):
+                return False, ("the leak pulls theta_hat towards theta_bar, so it acts on theta_hat - theta_bar, "
+                               "not theta_hat + theta_bar")
+            if np.isclose(got, scale * (theta_hat - theta_bar) @ (theta_hat - theta_bar), rtol=1e-6):
+                return False, ("V measures theta_tilde = theta_hat - theta*, so one factor is theta_tilde; the other, "
+                               "from the law, is theta_hat - theta_bar")
+            return False, (f"at theta_hat = {np.round(theta_hat, 3)}, theta_bar = {np.round(theta_bar, 3)} the term "
+                           f"is {right:.4g}, you gave {got:.4g}; differentiate |b_p|/2 theta_tilde' Gamma^-1 "
+                           "theta_tilde along -sigma_l Gamma (theta_hat - theta_bar)")
+    return True, ("-sigma_l |b_p| theta_tilde' (theta_hat - theta_bar); Gamma cancels as in section 2b. With "
+                  "theta_hat - theta_bar = theta_tilde + (theta* - theta_bar) it is at most -sigma_l |b_p| "
+                  "|theta_tilde| (|theta_tilde| - |theta* - theta_bar|): the closer the prior, the smaller the region "
+                  "where V_dot <= 0 is lost")
 
 
 def solve_leakage_term():
-    # dV/dtheta_hat = |b_p| Gamma^-1 theta_tilde, along -sigma_l Gamma theta_hat: Gamma^-1 Gamma cancels
-    def leak(theta_tilde, theta_hat, sigma_l, b_p):
-        return -sigma_l * abs(b_p) * theta_tilde @ theta_hat
+    # dV/dtheta_hat = |b_p| Gamma^-1 theta_tilde, along -sigma_l Gamma (theta_hat - theta_bar): Gamma^-1 Gamma cancels
+    def leak(theta_tilde, theta_hat, theta_bar, sigma_l, b_p):
+        return -sigma_l * abs(b_p) * theta_tilde @ (theta_hat - theta_bar)
 
     return leak
 
@@ -260,15 +289,18 @@ register(Exercise(
     name="leakage_term",
     notebook=NOTEBOOK,
     level="transfer",
-    prompt=("with leakage, theta_hat_dot = -s_b Gamma omega sigma_e - sigma_l Gamma theta_hat: the term it adds to "
-            "V_dot, as a function leak(theta_tilde, theta_hat, sigma_l, b_p)"),
+    prompt=("with leakage towards a prior guess theta_bar, theta_hat_dot = -s_b Gamma omega sigma_e - sigma_l Gamma "
+            "(theta_hat - theta_bar): the term it adds to V_dot, as a function "
+            "leak(theta_tilde, theta_hat, theta_bar, sigma_l, b_p)"),
     checker=_check_leak,
     wrong_answers=(
-        lambda theta_tilde, theta_hat, sigma_l, b_p: sigma_l * abs(b_p) * theta_tilde @ theta_hat,
-        lambda theta_tilde, theta_hat, sigma_l, b_p: -sigma_l * b_p * theta_tilde @ theta_hat,
-        lambda theta_tilde, theta_hat, sigma_l, b_p: -sigma_l * abs(b_p) * theta_hat @ theta_hat,
+        lambda theta_tilde, theta_hat, theta_bar, sigma_l, b_p: sigma_l * abs(b_p) * theta_tilde @ (theta_hat - theta_bar),
+        lambda theta_tilde, theta_hat, theta_bar, sigma_l, b_p: -sigma_l * b_p * theta_tilde @ (theta_hat - theta_bar),
+        lambda theta_tilde, theta_hat, theta_bar, sigma_l, b_p: -sigma_l * abs(b_p) * theta_tilde @ theta_hat,
+        lambda theta_tilde, theta_hat, theta_bar, sigma_l, b_p: -sigma_l * abs(b_p) * theta_tilde @ theta_tilde,
+        lambda theta_tilde, theta_hat, sigma_l, b_p: -sigma_l * abs(b_p) * theta_tilde @ theta_hat,
         -0.1,
     ),
-    hint="give a function of (theta_tilde, theta_hat, sigma_l, b_p) returning one number",
+    hint="give a function of (theta_tilde, theta_hat, theta_bar, sigma_l, b_p) returning one number",
     solution=solve_leakage_term,
 ))
