@@ -8,8 +8,8 @@ The baseline is :func:`mrac_lesson.environments.plain_loop.plain_mrac_rk4` on th
 in plain numpy, one right-hand-side call per RK4 stage, a Python loop over the 10,000 steps (the tests
 check that it computes the core's trajectory to 1e-12). Against it, in the same process: the compiled RK4
 loop alone (``dynamics.rk4_run``), a whole ``mrac_lesson.simulate()`` call (settings, design, loop,
-diagnostics), sweeps of 1,000 and 10,000 runs, the explorer's update during a slider drag, and its sign toggle
-in a running event loop (after a rest, with the frames drawn ahead; and with none drawn). Then the
+diagnostics), sweeps of 1,000 and 10,000 runs, the explorer's update (the run and the scene it sends to the
+page) during a slider drag and for the sign toggle, and the size of what it sends. Then the
 cost of the first use in a new process, for ``simulate()`` and for ``simulate_batch`` separately, with an
 empty numba cache (``NUMBA_CACHE_DIR`` set to a new temporary folder: compile) and with that cache filled.
 
@@ -19,7 +19,6 @@ inflated while other work runs, the ratios (measured side by side) much less.
 
 from __future__ import annotations
 
-import asyncio
 import os
 import statistics
 import subprocess
@@ -61,27 +60,6 @@ def first_use_seconds(call, cache_dir):
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
-
-
-async def sign_toggles():
-    """Seconds of sign toggles in a running event loop: after the controls rested, and with the frames wiped."""
-    from mrac_lesson.widgets.explorer import Explorer
-
-    explorer = Explorer()
-    ahead, cold = [], []
-    for b_p in (2.0, 1.9, 1.8, 1.7, 1.6, 1.5):
-        for sign_b in (-1.0, 1.0):
-            explorer.controls["b_p"].value = b_p
-            await explorer.drawn_ahead()
-            t0 = time.perf_counter()
-            explorer.controls["sign_b"].value = sign_b
-            ahead.append(time.perf_counter() - t0)
-            explorer._tiles.clear()  # and no rest: every frame of the next view is drawn on demand
-            t0 = time.perf_counter()
-            explorer.controls["sign_b"].value = -sign_b
-            cold.append(time.perf_counter() - t0)
-            explorer.controls["sign_b"].value = sign_b
-    return ahead, cold
 
 
 def time_text(seconds):
@@ -133,26 +111,27 @@ def main():
 
     from mrac_lesson.widgets.explorer import Explorer
 
-    # A slider drag, one slider step at a time: Gamma scale from 0.1 to 10, then b_p from 0.5 to 4.
+    # The explorer's update (simulate, then the scene sent to the page): a slider drag one step at a time
+    # (Gamma scale from 0.1 to 10, then b_p from 0.5 to 4), then sign toggles (a diverged view and back).
     explorer = Explorer()
     drag = [("gamma_scale", float(v)) for v in 10.0 ** np.arange(-1.0, 1.0001, 0.05)]
     drag += [("b_p", float(v)) for v in np.round(np.arange(0.5, 4.0001, 0.1), 1)]
-    updates = []
-    for name, value in drag:
-        before = explorer.updates
-        t0 = time.perf_counter()
-        explorer.controls[name].value = value
-        updates.append(time.perf_counter() - t0)
-        assert explorer.updates == before + 1 and explorer.last_error is None
-    rows.append((f"explorer update (simulate + redraw), median of a {len(drag)}-step slider drag",
-                 time_text(statistics.median(updates)), ""))
-    rows.append(("explorer update, slowest (when axis limits change and ticks are redrawn)",
-                 time_text(max(updates)), ""))
-    toggle_ahead, toggle_cold = asyncio.run(sign_toggles())
-    rows.append(("explorer, sign toggle after a rest (frames drawn ahead, as in JupyterLab and Voila), median",
-                 time_text(statistics.median(toggle_ahead)), ""))
-    rows.append(("explorer, sign toggle to a view never drawn (every panel's frame drawn), median",
-                 time_text(statistics.median(toggle_cold)), ""))
+    toggles = [("sign_b", -1.0), ("sign_b", 1.0)] * 10
+    updates, sizes = {"drag": [], "toggle": []}, []
+    for kind, moves in (("drag", drag), ("toggle", toggles)):
+        for name, value in moves:
+            before = explorer.updates
+            t0 = time.perf_counter()
+            explorer.controls[name].value = value
+            updates[kind].append(time.perf_counter() - t0)
+            assert explorer.updates == before + 1 and explorer.last_error is None
+            sizes.append(len(explorer.figure.scene["data"]))
+    rows.append((f"explorer update (simulate + the scene sent to the page), median of a {len(drag)}-step slider drag",
+                 time_text(statistics.median(updates["drag"])), ""))
+    rows.append(("explorer update, slowest of the drag", time_text(max(updates["drag"])), ""))
+    rows.append(("explorer, sign toggle (a diverged view and back), median", time_text(statistics.median(
+        updates["toggle"])), ""))
+    rows.append(("explorer, samples sent per update (float32), largest", f"{max(sizes) / 1024:.0f} KiB", ""))
 
     for what, call in FIRST_USE.items():
         with tempfile.TemporaryDirectory() as cache:

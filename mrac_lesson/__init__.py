@@ -72,7 +72,7 @@ _MODULES = {
                                   "export"]},
     **{m: f"environments.{m}" for m in ["plain_loop", "block_diagram", "symbolic", "cross_check"]},
     **{m: f"topics.{m}" for m in ["monitoring", "sweeps", "excitation", "violations"]},
-    **{m: f"widgets.{m}" for m in ["explorer", "plotting", "diagram", "level_sets", "sliders"]},
+    **{m: f"widgets.{m}" for m in ["explorer", "canvas", "plotting", "diagram", "level_sets", "sliders"]},
     **{m: f"classroom.{m}" for m in ["notebook_copies"]},
 }
 

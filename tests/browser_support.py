@@ -140,12 +140,13 @@ WATCH_FIGURE = """el => {
     }
     if (el.__mracObserver) { el.__mracObserver.disconnect(); }
     el.__mracObserver = new MutationObserver(() => { window.__mracChanged = performance.now(); });
-    el.__mracObserver.observe(el, {attributes: true, attributeFilter: ["src"]});
+    // the canvas counts each picture it has painted in its data-frame attribute (an <img> changes its src)
+    el.__mracObserver.observe(el, {attributes: true, subtree: true, attributeFilter: ["src", "data-frame"]});
 }"""
 
 
 def timed_change(page, figure, act, what, latencies):
-    """Do ``act`` (a key press or click) and measure, in the page, the time until the figure's image changed.
+    """Do ``act`` (a key press or click) and measure, in the page, the time until the figure was painted anew.
 
     Two times are kept: from the page's ``keydown``/``pointerdown`` event (the press itself, as a reader's
     would be; ``input`` for a dropdown's choice) and from just before the test's call (which adds Playwright's delivery of the press: for a click,

@@ -1,6 +1,8 @@
 """The explorer in a real browser: JupyterLab on 127.0.0.1, headless Chromium driven by Playwright.
 
-Chromium comes from Debian's package (found on PATH) and is driven through
+The explorer's figure is a canvas the page paints from the data the kernel sends; a
+change counts as shown when the canvas has painted the new picture (its
+``data-frame`` attribute counts them). Chromium comes from Debian's package (found on PATH) and is driven through
 ``executable_path``; every request that is not for the loopback server is
 aborted. Locally, without chromium, the test skips; under ``CI=true`` it must
 run. Set ``MRAC_SCREENSHOT_DIR`` to keep screenshots (the README's come from

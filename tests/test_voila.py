@@ -6,7 +6,10 @@ Voila's default page links two Font Awesome stylesheets on cdn.jsdelivr.net (and
 through them its web fonts); on a closed network such a request hangs the page.
 ``notebooks/voila.json`` serves the page with a Content-Security-Policy that
 allows only the local server, so the browser never sends those requests (the
-widgets' own icon font is bundled and served locally). The test serves a copy of
+widgets' own icon font is bundled and served locally; the explorer's painter is
+sent by the kernel). It also drops the cells a page reader could not use: the
+prediction cells and their runs, the checks and the exercises (by their tags),
+so the page holds the text, the answers to open and the live explorer. The test serves a copy of
 the notebook with that ``voila.json``, records and aborts every request that is
 not for the local server, asserts that there was none, waits for the widgets,
 moves the Gamma, b_p and amplitude sliders, flips s_b, resets, picks each other
@@ -89,6 +92,9 @@ def test_explorer_as_an_app_page_offline(app_page, voila_app, tmp_path, latency_
     # an app page: the outputs and the widgets, no code
     assert page.locator(".jp-InputArea-editor, .jp-InputArea .cm-editor").count() == 0, "the page shows code cells"
     assert "ml.explorer.Explorer()" not in page.content(), "the notebook's code should not be in the page"
+    assert "Prediction first" not in page.content(), \
+        "the prediction cells and their runs are the notebook's: voila.json should leave them out of the page"
+    sync_api.expect(page.locator("summary", has_text="What the run shows").first).to_be_attached()
 
     figure = app.locator(".mrac-figure").first
     # the view a student scrolls to: the heading "Your explorer", its line of text, the explorer

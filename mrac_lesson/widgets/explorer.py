@@ -1,48 +1,38 @@
-"""The interactive explorer: sliders for Gamma, b_p and s_b whose figures answer at once.
+"""The interactive explorer: controls for Gamma, b_p, s_b and the command, and six panels the browser draws.
 
-``Explorer()`` builds an ipywidgets app around one matplotlib figure that
-never leaves the kernel: every change of a control reruns
-:func:`mrac_lesson.simulate` on the explorer's :class:`~mrac_lesson.spec.LoopSpec`
-(default the lesson's example) with the controls' values, moves the existing
-lines to the new data, renders the figure to PNG and hands the bytes to an
-``ipywidgets.Image``. Nothing is rebuilt, no pyplot state is touched, and the
-same code runs in JupyterLab, under nbval and headless in the tests. The lines
-are drawn once by the functions of :mod:`mrac_lesson.plotting`.
+``Explorer()`` is an ipywidgets app: the controls, a status line and a
+:class:`~mrac_lesson.widgets.canvas.PanelCanvas`. Every change of a control reruns
+:func:`mrac_lesson.simulate` on the explorer's :class:`~mrac_lesson.spec.LoopSpec` (default the lesson's
+example) with the controls' values, and sends the run to the page: each panel's limits and ticks, and its
+samples, about two per pixel of the panel's width (:func:`envelope` keeps the peaks). The browser paints
+them; nothing is drawn ahead or cached (a run takes a few milliseconds).
 
-Speed: text is what makes a matplotlib draw slow, so each panel's frame (axes,
-ticks, labels) is kept as a bitmap per set of axis limits (:meth:`Explorer._compose`),
-new limits are whole tick spacings (so nearby runs share frames), a change that
-moves lines only draws lines, and the frames a reader may ask for next are drawn
-ahead from the kernel's event loop (:meth:`Explorer._prepare_while_idle`): a
-drag's next step at once, the views one control step away (the other sign
-first) once the controls rest.
+Panels: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*``; ``u``; ``V`` with ``V(0)``; the mixed term
+of ``04_wrong_sign`` (zero with the right sign); ``||e||`` on a log scale. A run that diverged is shown up to
+just past its stop, marked, on a symmetric-log scale (:func:`~mrac_lesson.widgets.canvas.symlog`).
+Displayed, the explorer also carries a PNG of the same panels
+(:func:`mrac_lesson.plotting.explorer_figure`), which a reader without a kernel sees (the reading copy).
 
-Figures: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` dashed;
-``V(t)`` with ``V(0)`` and the wrong-sign mixed term of ``04_wrong_sign``; ``u(t)``.
+Every setting the explorer is given is one its controls hold: a slider's range widens to hold a value
+outside it, and a command given as a function gets its own entry in the command menu. What no control can
+hold (a ``b_p`` off the slider's grid, a full ``Gamma``, a figure size out of bounds) is refused with an
+:class:`~mrac_lesson.errors.MRACInputError` naming the parameter.
 """
 
 from __future__ import annotations
 
-import asyncio
 import base64
-import collections
 import contextlib
 import html
-import itertools
-import struct
+import io
 import threading
-import time
 import warnings
-import zlib
 
 import ipywidgets as widgets
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.transforms import Bbox
-from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator, SymmetricalLogLocator
 
 from . import plotting
+from .canvas import PanelCanvas, decade_ticks, linear_ticks, symlog
 from ..core.errors import MRACInputError, MRACWarning
 from ..core.references import REFERENCE_KINDS
 from ..core.simulation import simulate
@@ -50,255 +40,63 @@ from ..core.spec import LoopSpec, spec_from
 from ..core.systems import SignDefiniteSet
 from ..core.validation import as_positive_scalar
 
-__all__ = ["Explorer", "BP_VALUES", "B_MINUS", "B_PLUS"]
+__all__ = ["Explorer", "BP_VALUES", "B_MINUS", "B_PLUS", "SIGN_CHOICES", "SLIDERS", "FIGURE_BOUNDS", "envelope"]
 
 #: The slider's admissible sets: b_p in B- = [-5, -0.1] or B+ = [0.1, 5].
 B_MINUS, B_PLUS = SignDefiniteSet(-5.0, -0.1), SignDefiniteSet(0.1, 5.0)
 #: Values of the b_p slider: B- and B+ in steps of 0.1 (zero excluded).
 BP_VALUES = tuple(float(v) for v in np.round(np.concatenate([np.arange(-50, 0), np.arange(1, 51)]) * 0.1, 1))
-#: Settings of the spec that the explorer's controls set (the others stay as in the spec).
-CONTROLLED = ("Gamma", "b_p", "sign_b", "reference", "ref_amplitude", "ref_frequency", "t_final")
-#: Controls whose neighbouring values are prepared first while idle, in this order (after the sign toggle):
-#: the sliders whose next value changes the frame of several panels at once (the time axis, the size of
-#: every signal). The other sliders' steps follow (a step of those changes one panel's frame now and then),
-#: and the other kinds of command come last (a new kind changes every panel's frame, but is asked for less often).
-NEIGHBOUR_ORDER = ("t_final", "ref_amplitude")
-#: Frames kept, one bitmap per panel and set of axis limits (about 0.4 MB each at the default size).
-FRAME_TILES = 48
-#: Seconds the controls must rest before the frames of the neighbouring views are drawn ahead.
-PREPARE_AFTER = 0.15
-#: Seconds between two pieces of that work (each draws one panel's frame, a few tens of milliseconds).
-PREPARE_PAUSE = 0.02
+#: The choices of the implemented sign s_b: (label, value of ``sign_b``). A new choice is one more line.
+SIGN_CHOICES = (("+1", 1.0), ("-1", -1.0))
+#: The sliders: name -> (label, scale, low, high, step); ``log`` sliders step in the exponent. The range widens
+#: to hold a starting value outside it.
+SLIDERS = {
+    "gamma_scale": ("Γ scale", "log", 0.01, 100.0, 0.05),
+    "ref_amplitude": ("amplitude", "linear", 0.1, 3.0, 0.1),
+    "ref_frequency": ("freq. (Hz)", "log", 0.01, 5.0, 0.05),
+    "t_final": ("t_final (s)", "linear", 2.0, 60.0, 1.0),
+}
+GAMMA_SLIDER = ("log", 0.01, 100.0, 0.05)
+#: Bounds of the figure: its resolution in dots per inch, and its sides in pixels (width * dpi, height * dpi).
+FIGURE_BOUNDS = {"dpi": (40.0, 300.0), "width": (600, 4000), "height": (400, 4000)}
+#: Label of the command menu's entry for a command the spec gives as a function r(t).
+OWN_COMMAND = "the spec's r(t)"
+COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
+#: Each panel's name for its y axis, with units (the time axis is plotting.TIME_LABEL).
+UNITS = ("x (state units)", "θ̂ (controller units)", "u (input units)", "V (energy units)",
+         "rate (energy units / s)", "‖e‖ (state units)")
+DASHES = {"solid": [], "dash": [7, 4], "dot": [2, 3]}
 
 
-def _envelope(t, y, max_points: int = 1600):
-    """Min/max envelope of ``y`` for display: about ``max_points`` points, peaks, first and last sample kept."""
+def envelope(t, y, max_points: int = 1600):
+    """Min/max envelope of ``y`` for display: about ``max_points`` points, the peaks and both ends kept."""
     size = t.size
     if size <= max_points:
         return t, y
     per = int(np.ceil(2 * size / max_points))
-    # whole blocks of `per` samples between the first sample and a tail of 1 .. per samples, both kept as they are
-    body = ((size - 2) // per) * per
-    tb = t[1:1 + body].reshape(-1, per)
-    yb = y[1:1 + body].reshape(-1, per)
-    i_min = np.argmin(yb, axis=1)
-    i_max = np.argmax(yb, axis=1)
-    first = np.minimum(i_min, i_max)
-    second = np.maximum(i_min, i_max)
-    rows = np.arange(tb.shape[0])
-    t_out = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
-    y_out = np.column_stack([yb[rows, first], yb[rows, second]]).ravel()
-    return np.concatenate([t[:1], t_out, t[1 + body:]]), np.concatenate([y[:1], y_out, y[1 + body:]])
+    body = ((size - 2) // per) * per  # whole blocks between the first sample and a tail of 1 .. per samples
+    tb, yb = t[1:1 + body].reshape(-1, per), y[1:1 + body].reshape(-1, per)
+    i_min, i_max = np.argmin(yb, axis=1), np.argmax(yb, axis=1)
+    rows = np.arange(tb.shape[0])[:, None]
+    pick = np.column_stack([np.minimum(i_min, i_max), np.maximum(i_min, i_max)])
+    return (np.concatenate([t[:1], tb[rows, pick].ravel(), t[1 + body:]]),
+            np.concatenate([y[:1], yb[rows, pick].ravel(), y[1 + body:]]))
 
 
-def _decade_above(value: float) -> float:
-    """The power of ten at or above ``1.2 * value`` (the end of a symmetric-log axis), for ``value > 0``."""
-    return float(10.0 ** np.ceil(np.log10(1.2 * value)))
+def _slider(value: float, label: str, scale: str, lo: float, hi: float, step: float, **style):
+    """A slider on ``[lo, hi]``, widened to hold ``value``, whose grid passes through ``value``.
 
-
-#: Tick spacings of a linear axis, times a power of ten (the same steps as the limits of :func:`_sticky_ylim`).
-TICK_STEPS = (1.0, 2.0, 2.5, 5.0, 10.0)
-
-
-#: Ends of the time axis, times a power of ten (see :func:`_nice_ceiling`).
-TIME_ENDS = (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
-
-
-def _round_up(value: float, mantissas) -> float:
-    """The smallest of ``mantissas`` (increasing, ending at 10) times a power of ten that is >= ``value > 0``."""
-    power = 10.0 ** np.floor(np.log10(value))
-    return float(next(m for m in mantissas if m * power >= value * (1 - 1e-12)) * power)
-
-
-def _tick_step(value: float) -> float:
-    """The smallest of 1, 2, 2.5, 5 times a power of ten that is >= ``value`` (a tick spacing), for ``value > 0``."""
-    return _round_up(value, TICK_STEPS)
-
-
-def _sticky_ylim(ax, lo: float, hi: float, fresh: bool = False):
-    """Set y-limits around ``[lo, hi]`` unless the current ones still fit well.
-
-    Limits stay while the data fill at least 30 % of them, so that dragging a
-    slider mostly moves lines and seldom redraws ticks; when the data leave
-    them, the side they left by gets a quarter of the span as headroom
-    (``fresh``: new limits in any case, without headroom: a new scale, a new
-    figure). New limits are whole multiples of a tick spacing (about a quarter
-    of the span: 1, 2, 2.5 or 5 times a power of ten), so the limits of nearby
-    runs coincide and their frames recur (and are reused, see
-    :meth:`Explorer._compose`); data that stay on one side of zero get a fifth
-    of a spacing beyond it. On a symmetric-log axis the ends are whole decades,
-    for the same reason.
+    The browser snaps a slider's value to its grid (and sends the snapped value back): with the starting
+    value on the grid, the explorer starts and resets on the very value it was given.
     """
-    if not (np.isfinite(lo) and np.isfinite(hi)):
-        return
-    cur_lo, cur_hi = ax.get_ylim()
-    span = hi - lo
-    if not fresh and cur_lo <= lo and hi <= cur_hi and span >= 0.3 * (cur_hi - cur_lo):
-        return
-    if ax.get_yscale() == "symlog":
-        ax.set_ylim(-_decade_above(-lo) if lo < 0 else -0.1, _decade_above(hi) if hi > 0 else 0.1)
-        return
-    if not span > 0:
-        span = max(abs(hi), 1.0) * 0.2
-    grow = 0.0 if fresh else 0.25 * span
-    bottom = lo - 0.04 * span - (grow if lo < cur_lo else 0.0)
-    top = hi + 0.04 * span + (grow if hi > cur_hi else 0.0)
-    step = _tick_step((top - bottom) / 4)
-    bottom = -0.2 * step if lo >= 0 > bottom else float(np.floor(bottom / step)) * step
-    top = 0.2 * step if hi <= 0 < top else float(np.ceil(top / step)) * step
-    ax.set_ylim(bottom, top)
-
-
-def _nice_ceiling(value: float) -> float:
-    """The smallest of 1, 1.5, 2, 3, 4, 5, 6, 8 times a power of ten that is >= ``value`` (an axis end).
-
-    Dragging the horizon slider then changes the time axis only now and then, not at every step.
-    """
-    return _round_up(value, TIME_ENDS) if value > 0 else 1.0
-
-
-def _set_scale(ax, scale: str):
-    """Put the y axis of ``ax`` on ``scale`` ("linear" or "symlog", with the explorer's ticks)."""
-    if scale == "symlog":
-        ax.set_yscale("symlog", linthresh=1.0)
-        ax.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=1.0, subs=[1.0]))
-        ax.yaxis.get_major_locator().set_params(numticks=5)
-        ax.yaxis.set_minor_locator(NullLocator())  # minor ticks: many lines, little information
-        ax.yaxis.set_major_formatter(FuncFormatter(_plain_symlog_label))
-    else:
-        ax.set_yscale("linear")
-        ax.yaxis.set_major_locator(MaxNLocator(nbins=5, steps=TICK_STEPS))
-
-
-def _slider_scale(control):
-    """A slider's own even scale: ``(position of a value, value at a position, lowest and highest position, step)``.
-
-    An option's index on a ``SelectionSlider``, the exponent on a ``FloatLogSlider``, the value itself on a
-    ``FloatSlider``; one step of the slider is ``step`` along it.
-    """
-    if isinstance(control, widgets.SelectionSlider):
-        options = list(control.options)
-        return options.index, lambda p: options[int(round(p))], 0, len(options) - 1, 1
-    if isinstance(control, widgets.FloatLogSlider):
-        base = control.base
-        return (lambda v: np.log10(v) / np.log10(base)), (lambda p: float(base ** p)), control.min, control.max, \
-            control.step
-    return float, float, control.min, control.max, control.step
-
-
-def _at(control, position):
-    """The value of ``control`` at ``position`` on its scale (:func:`_slider_scale`), ``None`` outside its range."""
-    _, value_at, lo, hi, _ = _slider_scale(control)
-    return value_at(position) if lo - 1e-9 <= position <= hi + 1e-9 else None
-
-
-def _one_step_away(control):
-    """The values of a slider one step below and above its value, within its range.
-
-    A ``FloatSlider`` steps by ``step``, a ``FloatLogSlider`` by ``step`` in the exponent, a
-    ``SelectionSlider`` to the neighbouring options; a ``Dropdown`` goes to any other option.
-    """
-    if isinstance(control, widgets.Dropdown):
-        return [value for value in control.options if value != control.value]
-    position, _, _, _, step = _slider_scale(control)
-    here = position(control.value)
-    return [value for value in (_at(control, here - step), _at(control, here + step)) if value is not None]
-
-
-def _plain_symlog_label(value, _position=None) -> str:
-    """Tick labels of a symmetric-log axis as plain text (``-1e+03``): mathtext is what makes a redraw slow."""
-    if value == 0:
-        return "0"
-    return f"{value:.0e}".replace("e+0", "e").replace("e-0", "e-").replace("e+", "e") if abs(value) >= 1e4 \
-        else f"{value:g}"
-
-
-def _log_slider(value: float, lo: float, hi: float, step: float = 0.05, **kwargs):
-    """A FloatLogSlider on ``[lo, hi]`` whose grid of exponents passes through ``log10(value)``.
-
-    The browser snaps a slider's value to its grid and sends the snapped value
-    back; with the default on the grid the lesson's example stays exact.
-    """
-    centre = np.log10(value)
-    below = np.floor((centre - np.log10(lo)) / step + 1e-9)
-    above = np.floor((np.log10(hi) - centre) / step + 1e-9)
-    return widgets.FloatLogSlider(value=value, base=10, min=centre - below * step, max=centre + above * step,
-                                  step=step, readout_format=".3g", **kwargs)
-
-
-def _grid_cells(fig, axes):
-    """For each axes of a grid, the rectangle of the canvas it owns, in whole pixels ``(x0, y0, x1, y1)``.
-
-    A cell is the axes' box grown to the middle of each gap (to the figure's edge at the border); the
-    cells tile the canvas exactly, so a cell's bitmap can be copied and put back without seams.
-    """
-    width, height = fig.canvas.get_width_height()
-    boxes = {ax: ax.get_position() for ax in axes}
-    xs = sorted({round(b.x0, 6) for b in boxes.values()})
-    ys = sorted({round(b.y0, 6) for b in boxes.values()})
-    cells = {}
-    for ax, b in boxes.items():
-        left = 0.0 if round(b.x0, 6) == xs[0] else 0.5 * (b.x0 + max(o.x1 for o in boxes.values() if o.x1 <= b.x0))
-        right = 1.0 if round(b.x0, 6) == xs[-1] else 0.5 * (b.x1 + min(o.x0 for o in boxes.values() if o.x0 >= b.x1))
-        bottom = 0.0 if round(b.y0, 6) == ys[0] else 0.5 * (b.y0 + max(o.y1 for o in boxes.values() if o.y1 <= b.y0))
-        top = 1.0 if round(b.y0, 6) == ys[-1] else 0.5 * (b.y1 + min(o.y0 for o in boxes.values() if o.y0 >= b.y1))
-        cells[ax] = (round(left * width), round(bottom * height), round(right * width), round(top * height))
-    return cells
-
-
-#: The widest tick labels the explorer's axes are laid out for, by side (the axis names stay clear of them).
-WIDEST_TICK_LABEL = {"left": "\u22120.025", "right": "\u22120.0015"}
-
-
-def _fix_axis_labels(fig, axes):
-    """Pin every axis name of ``axes`` where matplotlib puts it now, clear of tick labels up to
-    :data:`WIDEST_TICK_LABEL` wide (the first draw of the figure happens here).
-
-    Otherwise each draw measures every tick label of the axes and its siblings to place the name (about a
-    fifth of the time of a frame); pinned, a frame's drawing skips that pass.
-    """
-    canvas = fig.canvas
-    canvas.draw()
-    renderer = canvas.get_renderer()
-    for ax in axes:
-        box = ax.get_window_extent(renderer)
-        for axis in (ax.xaxis, ax.yaxis):
-            if not axis.label.get_text():
-                continue
-            if axis is ax.xaxis:  # below the tick labels, whose height does not change: where it is
-                x, y_px = axis.label.get_position()
-                axis.set_label_coords(x, (y_px - box.y0) / box.height)
-                continue
-            x_px, y = axis.label.get_position()
-            labels = [t for t in axis.get_ticklabels() if t.get_visible() and t.get_text()]
-            now = max((t.get_window_extent(renderer).width for t in labels), default=0.0)
-            font = labels[0].get_fontproperties() if labels else axis.label.get_fontproperties()
-            side = axis.get_label_position()
-            widest, _, _ = renderer.get_text_width_height_descent(WIDEST_TICK_LABEL[side], font, ismath=False)
-            shift = max(0.0, widest - now)
-            right = side == "right"
-            x_px = x_px + shift if right else x_px - shift
-            axis.set_label_coords((x_px - box.x0) / box.width, y)
-
-
-def _png_chunk(tag: bytes, data: bytes) -> bytes:
-    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
-
-
-def png_bytes(rgba) -> bytes:
-    """A PNG of the image ``rgba`` (height x width x 4 uint8): RGBA, filter none, deflate level 1.
-
-    The figure is mostly flat colour, so the row filters a general encoder tries buy nothing here, and
-    leaving the (opaque) alpha in costs less than taking it out; this writes the same pixels as Pillow's
-    fastest setting in about a third of the time (a redraw's largest part).
-    """
-    height, width = rgba.shape[:2]
-    rows = np.empty((height, 1 + 4 * width), np.uint8)  # each row: filter type 0, then R G B A ...
-    rows[:, 0] = 0
-    rows[:, 1:] = np.asarray(rgba, np.uint8).reshape(height, 4 * width)
-    header = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)  # 8 bits, truecolour with alpha, no interlace
-    return (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
-            + _png_chunk(b"IDAT", zlib.compress(rows, 1)) + _png_chunk(b"IEND", b""))
+    to = np.log10 if scale == "log" else float
+    here, a, b = to(value), to(lo), to(hi)
+    low = here - np.floor((here - a) / step + 1e-9) * step if here > a else here
+    high = here + np.floor((b - here) / step + 1e-9) * step if here < b else here
+    if scale == "log":  # 10 ** log10(value) may miss value by a hair: one more step keeps the value inside
+        low, high = low - step * (10.0 ** low > value), high + step * (10.0 ** high < value)
+    kind = widgets.FloatLogSlider if scale == "log" else widgets.FloatSlider
+    return kind(min=low, max=high, step=step, value=value, description=label, readout_format=".3g", **style)
 
 
 def _v_dot_held(result) -> bool:
@@ -307,43 +105,56 @@ def _v_dot_held(result) -> bool:
     return bool(np.max(result.V_dot) <= 1e-9 * scale)
 
 
+def _figure_size(width, height, dpi):
+    """``(width, height, dpi)`` checked against :data:`FIGURE_BOUNDS`; an MRACInputError names what is out."""
+    width, height = as_positive_scalar(width, "width"), as_positive_scalar(height, "height")
+    dpi = as_positive_scalar(dpi, "dpi")
+    d_lo, d_hi = FIGURE_BOUNDS["dpi"]
+    if not d_lo <= dpi <= d_hi:
+        raise MRACInputError("dpi", f"must lie in [{d_lo:g}, {d_hi:g}] dots per inch, got {dpi:g}")
+    for name, inches in (("width", width), ("height", height)):
+        p_lo, p_hi = FIGURE_BOUNDS[name]
+        if not p_lo <= inches * dpi <= p_hi:
+            raise MRACInputError(name, f"{name} * dpi must lie in [{p_lo}, {p_hi}] pixels, got {inches * dpi:.0f} "
+                                       f"({inches:g} in at {dpi:g} dpi)")
+    return width, height, dpi
+
+
 class Explorer:
-    """Sliders for the lesson's loop and four live figures.
+    """Controls for the lesson's loop and six live panels.
 
     Parameters
     ----------
     spec : LoopSpec, optional
-        The loop to explore (default :data:`~mrac_lesson.spec.LESSON_EXAMPLE`); the controls start at its values
-        and the reset button returns to them. ``Gamma`` must be diagonal (one slider per entry).
+        The loop to explore (default :data:`~mrac_lesson.spec.LESSON_EXAMPLE`); the controls start at its
+        values and the reset button returns to them. ``Gamma`` must be diagonal (one slider per entry) and
+        ``b_p`` a value of the b_p slider (:data:`BP_VALUES`).
     width, height, dpi : float
-        Size of the rendered figure in inches and its resolution.
+        Size of the figure in inches and its resolution (within :data:`FIGURE_BOUNDS`).
     **changes
         Settings applied to ``spec`` first, as in :func:`mrac_lesson.simulate`.
 
     Attributes
     ----------
     controls : dict of ipywidgets
-        ``gamma_0 ... gamma_n`` (log sliders), ``gamma_scale``, ``b_p``,
-        ``sign_b``, ``reference``, ``ref_amplitude``, ``ref_frequency``,
-        ``t_final`` and the ``reset`` button.
+        ``gamma_0 ... gamma_n`` (one per diagonal entry of Gamma), ``gamma_scale``, ``b_p``, ``sign_b``,
+        ``reference``, ``ref_amplitude``, ``ref_frequency``, ``t_final`` and the ``reset`` button.
     status : ipywidgets.HTML
-        The final tracking error, peak ``|u|``, whether ``V_dot <= 0`` held,
-        or the time and cause of a stop (:attr:`status_line` is the same as plain text).
-    image : ipywidgets.Image
-        The figure, redrawn after every change.
+        The final tracking error, peak ``|u|``, whether ``V_dot <= 0`` held, or the time and cause of a
+        stop; :attr:`status_line` is the same as plain text.
+    figure : PanelCanvas
+        The six panels, painted in the page; its ``scene`` is what it shows (:attr:`panels` names the curves).
     result : SimulationResult or None
         The run on display (``None`` after an invalid input).
     last_error : Exception or None
         An unexpected error of the last update (shown in the status, never raised).
-    frames_drawn, frames_prepared : int
-        Panel frames drawn because a view needed them, and drawn ahead while the controls rested.
-    preparation_error : Exception or None
-        An error met while drawing ahead (which then stops; the views are drawn when asked for).
+    updates : int
+        Runs made: one per change of a control, one per reset.
     widget : ipywidgets.Widget
-        The whole app; displaying the explorer displays it (with a PNG of the figure for viewers without a kernel).
+        The whole app; displaying the explorer displays it, with a PNG of the panels for viewers without a kernel.
     """
 
-    def __init__(self, spec: LoopSpec | None = None, *, width=10.5, height=6.8, dpi=80, **changes):
+    def __init__(self, spec: LoopSpec | None = None, *, width=13.0, height=7.2, dpi=80, **changes):
         self.spec = spec_from(spec, changes)
         gamma = self.spec.Gamma_matrix
         if np.count_nonzero(gamma - np.diag(np.diag(gamma))):
@@ -352,28 +163,17 @@ class Explorer:
         if self.spec.b_p not in BP_VALUES:
             raise MRACInputError("b_p", f"the explorer's slider takes b_p in [-5, -0.1] or [0.1, 5] in steps of "
                                         f"0.1, got {self.spec.b_p:g}")
-        width = as_positive_scalar(width, "width")
-        height = as_positive_scalar(height, "height")
-        dpi = as_positive_scalar(dpi, "dpi")
+        self.width, self.height, self.dpi = _figure_size(width, height, dpi)
         self.n = self.spec.order
-        self.result = None
-        self.last_error = None
-        self.updates = 0
-        self.status_line = ""
+        self.result, self.last_error, self.updates, self.status_line = None, None, 0, ""
         self._holding = False
-        self._lock = threading.RLock()  # held while the figure is drawn
-        self._pending = None  # the next step of drawing ahead: (event loop, handle)
-        self._generation = 0  # counts the redraws: drawing ahead for an older view stops
-        self._update_waiting = False
-        self.frames_prepared = 0
-        self.frames_drawn = 0
-        self.preparation_error = None
-        self._build_controls()
-        self._build_figure(width, height, dpi)
+        self._lock = threading.RLock()  # widget messages may come on another thread (JupyterLab's subshells)
+        self.controls = self._build_controls()
+        self.admissible = widgets.HTML()
         self.status = widgets.HTML(layout=widgets.Layout(min_height="2.5em"))
         self.status.add_class("mrac-status")
-        self.image = widgets.Image(format="png", layout=widgets.Layout(width=f"{int(width * dpi)}px"))
-        self.image.add_class("mrac-figure")
+        self.figure = PanelCanvas(layout=widgets.Layout(width=f"{round(self.width * self.dpi)}px"))
+        self.figure.add_class("mrac-figure")
         self.widget = self._layout()
         self.update()
         for name, control in self.controls.items():
@@ -382,167 +182,84 @@ class Explorer:
         self.controls["reset"].on_click(lambda _button: self.reset())
 
     # construction ---------------------------------------------------------
-    def _build_controls(self):
-        slider = dict(continuous_update=True, style={"description_width": "7em"},
-                      layout=widgets.Layout(width="24em"))
-        spec = self.spec
-        c = {}
+    def _build_controls(self) -> dict:
+        style = dict(continuous_update=True, style={"description_width": "7em"}, layout=widgets.Layout(width="24em"))
+        spec, c = self.spec, {}
         labels = [f"Γ x{i + 1}" for i in range(self.n)] + ["Γ r"]
         for i, (label, value) in enumerate(zip(labels, np.diag(spec.Gamma_matrix))):
-            c[f"gamma_{i}"] = _log_slider(float(value), 0.01, 100.0, description=label, **slider)
-        c["gamma_scale"] = _log_slider(1.0, 0.01, 100.0, description="Γ scale", **slider)
-        c["b_p"] = widgets.SelectionSlider(options=BP_VALUES, value=spec.b_p, description="b_p (plant)", **slider)
-        c["sign_b"] = widgets.ToggleButtons(options=[("+1", 1.0), ("-1", -1.0)], value=spec.sign_b,
-                                            description="s_b (law)", tooltips=["s_b = +1", "s_b = -1"],
-                                            style={"description_width": "7em", "button_width": "4em"})
-        kind = spec.reference if isinstance(spec.reference, str) else "step"
-        c["reference"] = widgets.Dropdown(options=REFERENCE_KINDS, value=kind, description="reference",
+            c[f"gamma_{i}"] = _slider(float(value), label, *GAMMA_SLIDER, **style)
+        c["gamma_scale"] = _slider(1.0, *SLIDERS["gamma_scale"], **style)
+        c["b_p"] = widgets.SelectionSlider(options=BP_VALUES, value=spec.b_p, description="b_p (plant)", **style)
+        c["sign_b"] = widgets.ToggleButtons(options=SIGN_CHOICES, value=spec.sign_b, description="s_b (law)",
+                                            style={"description_width": "7em", "button_width": "auto"})
+        kinds = [(kind, kind) for kind in REFERENCE_KINDS]
+        kinds += [] if isinstance(spec.reference, str) else [(OWN_COMMAND, spec.reference)]
+        c["reference"] = widgets.Dropdown(options=kinds, value=spec.reference, description="reference",
                                           style={"description_width": "7em"})
-        c["ref_amplitude"] = widgets.FloatSlider(value=spec.ref_amplitude, min=0.1, max=3.0, step=0.1,
-                                                 description="amplitude", **slider)
-        c["ref_frequency"] = _log_slider(spec.ref_frequency, 0.01, 5.0, description="freq. (Hz)", **slider)
-        c["t_final"] = widgets.FloatSlider(value=spec.t_final, min=2.0, max=60.0, step=1.0, description="t_final (s)",
-                                           **slider)
+        for name in ("ref_amplitude", "ref_frequency", "t_final"):
+            c[name] = _slider(float(getattr(spec, name)), *SLIDERS[name], **style)
         c["reset"] = widgets.Button(description="reset to the starting settings", icon="undo",
                                     layout=widgets.Layout(width="24em"))
         for name, control in c.items():
             control.add_class(f"mrac-{name.replace('_', '-')}")
-        self.admissible = widgets.HTML()
-        self.controls = c
-
-    def _build_figure(self, width, height, dpi):
-        # Fixed margins instead of a layout engine: a layout pass costs more than the whole simulation.
-        fig = Figure(figsize=(width, height), dpi=dpi)
-        fig.subplots_adjust(left=0.08, right=0.975, bottom=0.08, top=0.95, wspace=0.46, hspace=0.36)
-        FigureCanvasAgg(fig)
-        ax_track, ax_theta, ax_V, ax_u = fig.subplots(2, 2).ravel()
-        ax_mixed = ax_V.twinx()
-        first = simulate(self.spec)  # the lines are drawn once, from this run
-        lines = {}
-        lines["x"], lines["xm"] = plotting.plot_tracking(ax_track, first, states=None, legend=None)
-        ax_track.set_ylabel("state (state units)")
-        lines["theta"], lines["theta_star"] = plotting.plot_parameters(ax_theta, first, legend=None)
-        lines["V"], lines["V0"] = [[line] for line in plotting.plot_lyapunov(ax_V, first, legend=None)]
-        ax_V.set_title("Lyapunov function and mixed term")
-        lines["mixed"] = plotting.plot_mixed_term(ax_mixed, first)
-        lines["u"] = plotting.plot_control(ax_u, first)
-        self._axes = (ax_track, ax_theta, ax_V, ax_mixed, ax_u)
-        self._stop_marks = [ax.axvline(0.0, color="r", lw=1.0, alpha=0.7, visible=False)
-                            for ax in (ax_track, ax_theta, ax_V, ax_u)]
-        # legends outside the data area, so that they never cover a curve
-        ax_track.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), fontsize="x-small", ncols=2 * self.n,
-                        frameon=False, borderaxespad=0.1)
-        ax_theta.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), fontsize="x-small", ncols=self.n + 1,
-                        frameon=False, borderaxespad=0.1)
-        ax_V.legend(handles=lines["V"] + lines["V0"] + lines["mixed"], loc="lower left", bbox_to_anchor=(0.0, 1.0),
-                    fontsize="x-small", ncols=3, frameon=False, borderaxespad=0.1)
-        # plain-text labels and fixed title places: mathtext and the title's placement pass slow a frame down
-        ax_V.set_ylabel("V (energy units)")
-        ax_u.set_ylabel("u (input units)")
-        for ax in (ax_track, ax_theta, ax_V):
-            ax.set_title("", y=1.0)
-        ax_u.set_title(ax_u.get_title(), y=1.0)
-        ax_V.set_zorder(ax_mixed.get_zorder() + 1)  # V and its legend above the mixed term
-        ax_V.patch.set_visible(False)
-        # the panels share one time axis: its tick labels and its name on the bottom row only
-        for ax in (ax_track, ax_theta):
-            ax.tick_params(labelbottom=False)
-            ax.set_xlabel("")
-        for ax in self._axes:
-            _set_scale(ax, "linear")  # the explorer's ticks from the start, as after a return from symlog
-            ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
-        # The frame (axes, ticks, labels) is kept as one bitmap per panel (a cell of the grid) for each set
-        # of axis limits met, most recent last; a panel's legend never changes and is drawn once.
-        self._panels = ((ax_track,), (ax_theta,), (ax_mixed, ax_V), (ax_u,))
-        self._tiles = collections.OrderedDict()
-        self._set_view(first, fresh=True)
-        _fix_axis_labels(fig, self._axes)
-        self.figure = fig
-        self._lines = lines
-        cells = _grid_cells(fig, [group[-1] for group in self._panels])
-        self._cells = [Bbox.from_extents(*cells[group[-1]]) for group in self._panels]
-        self._legends = [group[-1].get_legend() for group in self._panels]
-        renderer = fig.canvas.get_renderer()
-        fig.patch.draw(renderer)
-        for legend in self._legends:
-            if legend is not None:
-                legend.draw(renderer)
-        self._cell_backgrounds = [fig.canvas.copy_from_bbox(cell) for cell in self._cells]
+        return c
 
     def _layout(self):
         c = self.controls
         gammas = widgets.VBox([c[f"gamma_{i}"] for i in range(self.n + 1)] + [c["gamma_scale"]])
         plant = widgets.VBox([c["b_p"], self.admissible, c["sign_b"]])
         command = widgets.VBox([c["reference"], c["ref_amplitude"], c["ref_frequency"], c["t_final"], c["reset"]])
-        app = widgets.VBox([widgets.HBox([gammas, plant, command]), self.status, self.image])
+        app = widgets.VBox([widgets.HBox([gammas, plant, command]), self.status, self.figure])
         app.add_class("mrac-explorer")
         return app
+
+    @property
+    def panels(self) -> list:
+        """``(panel, what, colour, dash)`` for each curve, in the order of :meth:`series`; panels 0-5 are the
+        tracking, the estimates, ``u``, ``V``, the mixed term and ``||e||``."""
+        n = self.n
+        theta = [f"θ̂x{i + 1}" for i in range(n)] + ["θ̂r"]
+        rows = [(0, f"x{i + 1}", COLOURS[i], "solid") for i in range(n)]
+        rows += [(0, f"xm{i + 1}", COLOURS[i], "dash") for i in range(n)]
+        rows += [(1, name, COLOURS[k], "solid") for k, name in enumerate(theta)]
+        rows += [(1, name.replace("θ̂", "θ*"), COLOURS[k], "dash") for k, name in enumerate(theta)]
+        return rows + [(2, "u", COLOURS[2], "solid"), (3, "V", COLOURS[0], "solid"), (3, "V(0)", "black", "dot"),
+                       (4, "mixed term", COLOURS[3], "solid"), (5, "‖e‖", COLOURS[4], "solid")]
+
+    def _titles(self):
+        """Each panel's title as (text, colour) pieces: the curves' names in their colours, so no legend box
+        covers a curve."""
+        ink = "#222"
+
+        def key(label, names):
+            pieces = [(label, ink)]
+            for i, name in enumerate(names):
+                pieces += [(", " if i else "", ink), (name, COLOURS[i])]
+            return pieces
+
+        theta = [f"θ̂_x{i + 1}" for i in range(self.n)] + ["θ̂_r"]  # the painter lowers what follows _
+        return [key("Tracking: ", [f"x_{i + 1}" for i in range(self.n)]) + [("; dashed: x_m", ink)],
+                key("Estimates ", theta) + [("; dashed: θ*", ink)], [("Control u", ink)],
+                [("Lyapunov function V; dotted: V(0)", ink)], [("Mixed term (0 with the right sign)", ink)],
+                [("Tracking-error norm ‖e‖", ink)]]
 
     # state -------------------------------------------------------------------
     def parameters(self) -> dict:
         """The settings the controls give (keywords of :meth:`LoopSpec.replace`)."""
-        return self._parameters_of(self._current_values())
-
-    def _current_values(self) -> dict:
-        """The value of each control, by name (the reset button has none)."""
-        return {name: control.value for name, control in self.controls.items() if name != "reset"}
-
-    def _parameters_of(self, values: dict) -> dict:
-        """The settings given by ``values``, a value for each control by name."""
-        gamma = [values[f"gamma_{i}"] * values["gamma_scale"] for i in range(self.n + 1)]
-        return dict(Gamma=gamma, b_p=float(values["b_p"]), sign_b=float(values["sign_b"]),
-                    reference=values["reference"], ref_amplitude=values["ref_amplitude"],
-                    ref_frequency=values["ref_frequency"], t_final=values["t_final"])
-
-    def _neighbours(self):
-        """Settings one control step away from the current ones, the likeliest next first.
-
-        The other sign, then the sliders of :data:`NEIGHBOUR_ORDER` one step down and up, then the other
-        sliders one step down and up, then the other kinds of command: views a reader may ask for next,
-        drawn while the kernel waits (:meth:`_prepare_while_idle`).
-        """
-        values = self._current_values()
-        yield self._parameters_of(dict(values, sign_b=-values["sign_b"]))
-        rest = [name for name in values if name not in NEIGHBOUR_ORDER + ("sign_b", "reference")]
-        for name in NEIGHBOUR_ORDER + tuple(rest) + ("reference",):
-            control = self.controls[name]
-            if control.disabled:
-                continue
-            for value in _one_step_away(control):
-                yield self._parameters_of(dict(values, **{name: value}))
-
-    def _momentum(self, change):
-        """The settings one more step on from ``change`` (a slider's move), where a drag goes next; else ``None``.
-
-        A slider moved from ``old`` to ``new`` goes on as far again along its own scale (:func:`_slider_scale`:
-        ``new + (new - old)``, the same factor on a log slider, the next option of a selection slider), if that
-        is within its range.
-        """
-        if change is None:
-            return None
-        control, old, new = change["owner"], change["old"], change["new"]
-        name = next((key for key, value in self.controls.items() if value is control), None)
-        if name is None or control.disabled or old == new:
-            return None
-        if not isinstance(control, (widgets.SelectionSlider, widgets.FloatLogSlider, widgets.FloatSlider)):
-            return None  # the sign toggle, the kind of command: no direction to go on in
-        position = _slider_scale(control)[0]
-        value = _at(control, 2 * position(new) - position(old))
-        if value is None:
-            return None
-        return self._parameters_of(dict(self._current_values(), **{name: value}))
+        v = {name: control.value for name, control in self.controls.items() if name != "reset"}
+        gamma = [v[f"gamma_{i}"] * v["gamma_scale"] for i in range(self.n + 1)]
+        return dict(Gamma=gamma, b_p=float(v["b_p"]), sign_b=v["sign_b"], reference=v["reference"],
+                    ref_amplitude=v["ref_amplitude"], ref_frequency=v["ref_frequency"], t_final=v["t_final"])
 
     def reset(self):
         """Put every control back to the explorer's starting spec and redraw once."""
-        c = self.controls
-        spec = self.spec
+        c, spec = self.controls, self.spec
         with self._held():
             for i, value in enumerate(np.diag(spec.Gamma_matrix)):
                 c[f"gamma_{i}"].value = float(value)
             c["gamma_scale"].value = 1.0
-            for name in CONTROLLED[1:]:
-                value = getattr(spec, name)
-                c[name].value = value if name != "reference" or isinstance(value, str) else "step"
+            for name in ("b_p", "sign_b", "reference", "ref_amplitude", "ref_frequency", "t_final"):
+                c[name].value = getattr(spec, name)
         self.update()
 
     @contextlib.contextmanager
@@ -555,60 +272,46 @@ class Explorer:
             self._holding = False
 
     def _on_change(self, change):
-        if not self._holding:
-            self._refresh(change)
+        # a log slider's page sends back 10 ** log10(value), a hair off the value it was set to: no new run
+        old, new = change["old"], change["new"]
+        echo = isinstance(old, float) and isinstance(new, float) and abs(new - old) <= 1e-12 * abs(old)
+        if not (self._holding or echo):
+            self.update()
 
     def update(self):
-        """Simulate with the current controls and redraw; never raises.
-
-        Thread-safe: a kernel may deliver the widgets' messages on another thread than the cells'
-        (JupyterLab's subshells), and one figure must never be drawn by two threads at once.
-        """
-        self._refresh(None)
-
-    def _refresh(self, change):
-        """Redraw after ``change`` (a traitlets change of one control, or ``None``), then draw ahead."""
-        self._update_waiting = True  # drawing ahead gives way (a lock is not fair between threads)
+        """Simulate with the current controls and redraw; never raises. One at a time, whatever the thread."""
         with self._lock:
-            self._update_waiting = False
             self._update()
-            self._prepare_while_idle(change)
 
     def _update(self):
         self.updates += 1
         self.last_error = None
         params = self.parameters()
-        b_p = params["b_p"]
-        kind, B = ("B+", B_PLUS) if b_p in B_PLUS else ("B-", B_MINUS)
-        self.admissible.value = (f"<small>admissible set {kind} = [{B.b_lo:g}, {B.b_hi:g}] (zero excluded); "
-                                 f"sgn b_p = {B.sign_b:+.0f}</small>")
-        # the frequency does nothing to a step: the slider says so by being disabled
-        self.controls["ref_frequency"].disabled = params["reference"] == "step"
         try:
             with warnings.catch_warnings(record=True) as caught:  # shown in the status line, not as warnings
                 warnings.simplefilter("always", MRACWarning)
                 self.result = simulate(self.spec.replace(**params))
-                self._draw(self.result)
             notes = [str(w.message) for w in caught if issubclass(w.category, MRACWarning)]
             self.status_line = "  |  ".join([self.describe(self.result)] + notes)
-            alarm = (not self.result.success or self.result.sign_mismatch or not _v_dot_held(self.result)
-                     or bool(notes))
+            alarm = not self.result.success or self.result.sign_mismatch or not _v_dot_held(self.result) or notes
         except Exception as exc:  # shown in the status line: a student never sees a traceback
             self.result = None
-            self._clear_lines()
-            if isinstance(exc, MRACInputError):
-                self.status_line = f"Invalid input: {exc}"
-            else:
-                self.last_error = exc
-                self.status_line = f"Internal error: {type(exc).__name__}: {exc}"
+            invalid = isinstance(exc, MRACInputError)
+            self.last_error = None if invalid else exc
+            self.status_line = f"Invalid input: {exc}" if invalid else f"Internal error: {type(exc).__name__}: {exc}"
             alarm = True
-        colour = "#b00" if alarm else "inherit"
-        self.status.value = f"<span style='color:{colour}'>{html.escape(self.status_line)}</span>"
-        try:
-            self._render()
+        status = f"<span style='color:{'#b00' if alarm else 'inherit'}'>{html.escape(self.status_line)}</span>"
+        try:  # the picture first: the page paints it before it lays out the texts below
+            self._draw(self.result)
         except Exception as exc:  # pragma: no cover - a drawing failure is reported, never raised
             self.last_error = exc
-            self.status.value = f"<span style='color:#b00'>Internal error while drawing: {html.escape(str(exc))}</span>"
+            status = f"<span style='color:#b00'>Internal error while drawing: {html.escape(str(exc))}</span>"
+        self.status.value = status
+        kind, B = ("B+", B_PLUS) if params["b_p"] in B_PLUS else ("B-", B_MINUS)
+        self.admissible.value = (f"<small>admissible set {kind} = [{B.b_lo:g}, {B.b_hi:g}] (zero excluded); "
+                                 f"sgn b_p = {B.sign_b:+.0f}</small>")
+        # the frequency does nothing to a step or to the spec's own r(t): the slider says so by being disabled
+        self.controls["ref_frequency"].disabled = params["reference"] not in REFERENCE_KINDS[1:]
 
     @staticmethod
     def describe(result) -> str:
@@ -621,300 +324,62 @@ class Explorer:
                     f"V̇ ≤ 0 held: {held}{warning}")
         return f"{result.message}  |  {result.t.size} samples kept, peak |u| = {peak_u:.3g}"
 
-    def _clear_lines(self):
-        for group in ("x", "xm", "theta", "V", "mixed", "u"):
-            for line in self._lines[group]:
-                line.set_data([], [])
-        for mark in self._stop_marks:
-            mark.set_visible(False)
+    def series(self, res) -> list:
+        """What the panels show of the run ``res``: one ``(t, y)`` per trace (:attr:`panels`), before display.
+
+        A diverged run ends at its last sample inside the bound (the one past it is often orders of magnitude
+        further, the growth outrunning any step); ``theta*`` and ``V(0)`` are levels across the time axis.
+        """
+        stop = res.t_stop is not None
+        keep = res.t.size - 1 if stop and res.t.size > 1 else res.t.size
+        t, end = res.t[:keep], self.time_axis_end(res)
+        level = lambda value: (np.array([0.0, end]), np.array([value, value]))  # noqa: E731
+        columns = [res.x[:keep, i] for i in range(self.n)] + [res.xm[:keep, i] for i in range(self.n)]
+        columns += [res.theta[:keep, k] for k in range(self.n + 1)]
+        out = [(t, y) for y in columns] + [level(value) for value in res.theta_star]
+        out += [(t, res.u[:keep]), (t, res.V[:keep]), level(res.V[0]), (t, res.mixed_term[:keep])]
+        return out + [(t, np.maximum(np.linalg.norm(res.e[:keep], axis=1), 1e-16))]
+
+    @staticmethod
+    def time_axis_end(res) -> float:
+        """The end of the time axis: the horizon, or just past the stop of a run that diverged."""
+        return float(min(res.t_final, 1.15 * res.t_stop) if res.t_stop is not None else res.t_final)
 
     def _draw(self, res):
-        """Move the existing artists to the run ``res``; change axis limits only when the data leave them."""
-        L = self._lines
-        t = res.t
-        for i in range(self.n):
-            L["x"][i].set_data(*_envelope(t, res.x[:, i]))
-            L["xm"][i].set_data(*_envelope(t, res.xm[:, i]))
-        for k, line in enumerate(L["theta"]):
-            line.set_data(*_envelope(t, res.theta[:, k]))
-            L["theta_star"][k].set_ydata([res.theta_star[k]] * 2)
-        L["V"][0].set_data(*_envelope(t, res.V))
-        L["V0"][0].set_ydata([res.V[0]] * 2)
-        L["mixed"][0].set_data(*_envelope(t, res.mixed_term))
-        L["u"][0].set_data(*_envelope(t, res.u))
-        for mark in self._stop_marks:
-            mark.set_visible(res.t_stop is not None)
-            if res.t_stop is not None:
-                mark.set_xdata([res.t_stop] * 2)
-        self._set_view(res)
-
-    def _set_view(self, res, fresh: bool = False):
-        """The scale and the limits of every panel for the run ``res`` (the frame; the lines are not touched).
-
-        A diverged run is shown up to just past its stop, on a symmetric-log scale that shows the growth.
-        The y-limits stay while they fit (:func:`_sticky_ylim`), unless ``fresh`` or the scale changes.
-        """
-        ax_track, ax_theta, ax_V, ax_mixed, ax_u = self._axes
-        diverged = res.t_stop is not None
-        x_end = _nice_ceiling(min(res.t_final, 1.15 * res.t_stop) if diverged else res.t_final)
-        scale = "symlog" if diverged else "linear"
-        fresh = set(self._axes) if fresh else set()
-        for ax in self._axes:
-            if ax.get_yscale() != scale:
-                _set_scale(ax, scale)
-                fresh.add(ax)
-        # the last sample of a diverged run is past the bound, often by orders of magnitude (the growth
-        # outruns any step): the limits leave it out and its line leaves the panel there, so that the
-        # frames of nearby runs coincide
-        n = res.t.size - 1 if diverged and res.t.size > 1 else res.t.size
-        spans = [
-            (ax_track, np.concatenate([res.x[:n].ravel(), res.xm[:n].ravel()])),
-            (ax_theta, np.concatenate([res.theta[:n].ravel(), res.theta_star])),
-            (ax_V, np.append(res.V[:n], 0.0)),
-            (ax_mixed, np.append(res.mixed_term[:n], [-1e-3, 1e-3])),
-            (ax_u, res.u[:n]),
-        ]
-        ranges = {}
-        for ax, values in spans:
-            ranges[ax] = (float(np.nanmin(values)), float(np.nanmax(values)))
-            _sticky_ylim(ax, *ranges[ax], fresh=ax in fresh)
-            if ax.get_xlim() != (0.0, x_end):
-                ax.set_xlim(0.0, x_end)
-        if diverged:
-            self._reuse_symlog_frames(ranges)
-
-    def _reuse_symlog_frames(self, ranges):
-        """Give each symmetric-log panel the limits of a frame in the cache, when one fits the data as well.
-
-        The runs of nearby settings diverge to quite different sizes, so their decades differ; a cached
-        frame (same time axis) whose limits hold the data ``ranges`` (``{axes: (lo, hi)}``) and whose every
-        end is within a factor of ten of the one :func:`_sticky_ylim` chose shows them as well, and costs
-        nothing to draw. The most recently used such frame wins.
-        """
-        def near(have, want, data):
-            (a, b), (c, d), (lo, hi) = have, want, data
-            return a <= lo and hi <= b and abs(a) <= 10 * abs(c) and abs(b) <= 10 * abs(d)
-
-        for index, group in enumerate(self._panels):
-            want = [ax.get_ylim() for ax in group]
-            xlim = group[0].get_xlim()
-            for key in reversed(self._tiles):
-                if key[:3] == (index, "symlog", xlim) and key[3:] != tuple(want) and all(
-                        near(have, w, ranges[ax]) for have, w, ax in zip(key[3:], want, group)):
-                    for ax, ylim in zip(group, key[3:]):
-                        ax.set_ylim(ylim)
-                    break
-
-    def _view(self):
-        """The current frame of every panel: scale and limits (restored by :meth:`_restore_view`)."""
-        return [(ax.get_yscale(), ax.get_xlim(), ax.get_ylim()) for ax in self._axes]
-
-    @contextlib.contextmanager
-    def _showing(self, run):
-        """Inside the block, the axes show the frame of ``run``; after it, the view on display again."""
-        shown = self._view()
-        try:
-            self._set_view(run)
-            yield
-        finally:
-            self._restore_view(shown)
-
-    def _restore_view(self, view):
-        for ax, (scale, xlim, ylim) in zip(self._axes, view):
-            if ax.get_yscale() != scale:
-                _set_scale(ax, scale)
-            ax.set_xlim(xlim)
-            ax.set_ylim(ylim)
-
-    def _moving_artists(self):
-        L = self._lines
-        ax_track, ax_theta, ax_V, ax_mixed, ax_u = self._axes
-        on_axes = [(ax_track, L["x"] + L["xm"]), (ax_theta, L["theta"] + L["theta_star"]), (ax_mixed, L["mixed"]),
-                   (ax_V, L["V"] + L["V0"]), (ax_u, L["u"])]  # in the order of a full draw (V above the mixed term)
-        on_axes += [(mark.axes, [mark]) for mark in self._stop_marks]
-        return on_axes
-
-    def _frame_key(self, index):
-        """What the frame of panel ``index`` depends on: its scale and its axis limits."""
-        group = self._panels[index]
-        return (index, group[0].get_yscale(), group[0].get_xlim()) + tuple(ax.get_ylim() for ax in group)
-
-    def _compose(self):
-        """Put the frame and the moving lines of the current state on the canvas.
-
-        Each panel's frame comes from :attr:`_tiles` when its scale and limits
-        were met before; otherwise its cell is reset to the background (with
-        the legend) and only its axes are drawn, with the lines hidden, and the
-        bitmap is kept (the :data:`FRAME_TILES` most recent). Text is what
-        makes a draw slow, so a slider that moves lines only draws lines, and
-        going back to a view seen before (the sign toggle, the reset) costs no
-        more.
-        """
-        canvas = self.figure.canvas
-        moving = self._moving_artists()
-        missing = []
-        for index in range(len(self._panels)):
-            key = self._frame_key(index)
-            tile = self._tiles.get(key)
-            if tile is None:
-                missing.append((index, key))
-            else:
-                self._tiles.move_to_end(key)
-                canvas.restore_region(tile)
-        if missing:
-            self._draw_tiles(missing)
-            self.frames_drawn += len(missing)
-        for ax, artists in moving:
-            for artist in artists:
-                if artist.get_visible():
-                    ax.draw_artist(artist)
-
-    def _draw_tiles(self, missing):
-        """Draw the frames of the panels ``missing`` ((index, key) pairs) into their cells and keep them."""
-        for index, key in missing:
-            self._keep_tile(key, self._draw_cell(index, self._panels[index]))
-
-    def _keep_tile(self, key, tile):
-        self._tiles[key] = tile
-        while len(self._tiles) > FRAME_TILES:
-            self._tiles.popitem(last=False)
-
-    def _draw_cell(self, index, axes, start=None):
-        """Draw ``axes`` of panel ``index`` (lines and legends hidden) into its cell, over ``start`` (a bitmap
-        of the cell; by default its background with the legend), and return the cell's bitmap."""
-        canvas = self.figure.canvas
-        renderer = canvas.get_renderer()
-        hidden = [a for _, artists in self._moving_artists() for a in artists if a.get_visible()]
-        hidden += [legend for legend in self._legends if legend is not None and legend.get_visible()]
-        for artist in hidden:
-            artist.set_visible(False)
-        try:
-            canvas.restore_region(self._cell_backgrounds[index] if start is None else start)
-            for ax in axes:
-                ax.draw(renderer)
-            return canvas.copy_from_bbox(self._cells[index])
-        finally:
-            for artist in hidden:
-                artist.set_visible(True)
-
-    def _render(self):
-        """Compose the figure (:meth:`_compose`) and put it, as a PNG, in the image widget."""
-        self._compose()
-        self.image.value = png_bytes(np.asarray(self.figure.canvas.buffer_rgba()))
-
-    # drawing ahead -----------------------------------------------------------
-    def _prepare_while_idle(self, change=None):
-        """Draw the frames of the views a reader may ask for next, a panel at a time, between messages.
-
-        Runs from the kernel's event loop (JupyterLab, Voila). After ``change`` (a slider's move), the
-        settings one more step along it (:meth:`_momentum`) are prepared at once: a drag that goes on finds
-        its frame drawn, and one that stops cost nothing visible. The views one control step away
-        (:meth:`_neighbours`) follow once the controls have rested :data:`PREPARE_AFTER` seconds,
-        one panel's frame at a time with a pause of :data:`PREPARE_PAUSE` after each: a control moved
-        meanwhile waits for one panel's drawing at most, and cancels the rest. The frames go to the
-        cache of :meth:`_compose`, so the sign toggle, a slider's next step or another reference finds
-        its frame drawn. Without a running event loop (a script, the tests) nothing is drawn ahead.
-        """
-        self._generation += 1
-        generation = self._generation
-        try:
-            loop = asyncio.get_running_loop()
-        except RuntimeError:
-            loop = None
-        if self._pending is not None and self._pending[0] is loop:
-            self._pending[1].cancel()
-        self._pending = None
-        if loop is None:
-            return
-        rested = loop.time() + PREPARE_AFTER
-        momentum = self._momentum(change)
-        work = self._preparations(momentum)
-
-        def step():
-            # a redraw since, or one waiting (on this thread or another), makes this work obsolete
-            if self._update_waiting or generation != self._generation or not self._lock.acquire(blocking=False):
-                if generation == self._generation:
-                    self._pending = None  # still the latest work: it ends here
-                return
-            try:
-                self._pending = None
-                piece = next(work)
-                if piece == "rest":  # the views one step away wait until the controls rest
-                    self._pending = (loop, loop.call_at(max(rested, loop.time()), step))
-                else:  # a pause after a drawing: a control's message needs a few turns of the event loop
-                    self._pending = (loop, loop.call_later(PREPARE_PAUSE if piece else 0.005, step))
-            except StopIteration:
-                return
-            except Exception as exc:  # only a cache: a failure costs speed, and is kept for whoever looks
-                self.preparation_error = exc
-            finally:
-                self._lock.release()
-
-        self._pending = (loop, loop.call_later(0.005, step) if momentum is not None else loop.call_at(rested, step))
-
-    async def drawn_ahead(self, timeout: float = 30.0):
-        """Wait, in the running event loop, until the drawing ahead after the last change has finished.
-
-        Returns at once when nothing is being drawn ahead; raises ``TimeoutError`` after ``timeout`` seconds.
-        """
-        deadline = time.monotonic() + timeout
-        while self._pending is not None:
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"the explorer was still drawing ahead after {timeout:g} s")
-            await asyncio.sleep(0.01)
-
-    def _preparations(self, momentum=None):
-        """Draw the missing frame tiles of ``momentum`` (settings, or ``None``), then ``"rest"``, then those
-        of each view of :meth:`_neighbours`; yield after each piece of work (``True`` when it drew a frame,
-        ``False`` when the view needed none).
-
-        The tiles of the views on display and of the views prepared are kept as the most recently used
-        ones, at most :data:`FRAME_TILES` in all (the likeliest views first), so a rest never evicts what
-        it prepared or what is shown.
-        """
-        panels = range(len(self._panels))
-        shown_keys = [self._frame_key(i) for i in panels]
-        kept = set(shown_keys)
-        for params in itertools.chain([momentum] if momentum is not None else [], ["rest"], self._neighbours()):
-            if params == "rest":
-                yield "rest"
-                continue
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", MRACWarning)
-                    run = simulate(self.spec.replace(**params))
-                    run.V  # noqa: B018 - the diagnostics, here rather than inside a frame's drawing
-            except MRACInputError:
-                continue
-            while True:
-                with self._showing(run):
-                    keys = [self._frame_key(i) for i in panels]
-                    if len(kept | set(keys)) > FRAME_TILES:
-                        return
-                    missing = [(i, key) for i, key in zip(panels, keys) if key not in self._tiles]
-                    if missing:
-                        index, key = missing[0]
-                        group = self._panels[index]
-                        partial = self._draw_cell(index, group[:1])
-                if missing:  # a panel of two axes (V and the mixed term) is two pieces of work
-                    for ax in group[1:]:
-                        yield True
-                        with self._showing(run):
-                            partial = self._draw_cell(index, [ax], partial)
-                    self._keep_tile(key, partial)
-                    self.frames_prepared += 1
-                kept.update(keys)
-                for key in keys + shown_keys:  # the shown view stays the most recent
-                    if key in self._tiles:
-                        self._tiles.move_to_end(key)
-                yield bool(missing)
-                if len(missing) <= 1:
-                    break
+        """Send the run ``res`` (or empty panels, after an invalid input) to the page: one message."""
+        diverged = res is not None and res.t_stop is not None
+        series = self.series(res) if res is not None else [(np.empty(0), np.empty(0))] * len(self.panels)
+        end = self.time_axis_end(res) if res is not None else 1.0
+        xticks = [(v, label) for v, label in linear_ticks(0.0, end, 7)[1] if 0.0 <= v <= end * (1 + 1e-9)]
+        points = int(2 * self.width * self.dpi / 3)  # two per pixel of a panel's width
+        panels, lines = [], []
+        for index, title in enumerate(self._titles()):
+            scale = "log" if index == 5 else "symlog" if diverged else "linear"
+            shape = {"log": np.log10, "symlog": symlog, "linear": np.asarray}[scale]
+            members = [k for k, row in enumerate(self.panels) if row[0] == index]
+            values = np.concatenate([shape(series[k][1]) for k in members])
+            span = (float(values.min()), float(values.max())) if values.size else (0.0, 1.0)
+            ylim, yticks = linear_ticks(*span) if scale == "linear" else decade_ticks(*span, signed=scale == "symlog")
+            panels.append(dict(title=title, ylabel=UNITS[index], xlabel=plotting.TIME_LABEL if index >= 3 else "",
+                               x=[0.0, end], y=list(ylim), xticks=xticks, yticks=yticks,
+                               marks=[res.t_stop] if diverged else []))
+            for k in members:
+                _, _, colour, dash = self.panels[k]
+                t, y = envelope(series[k][0], shape(series[k][1]), points)
+                lines.append(dict(panel=index, t=t, y=y, colour=colour, dash=DASHES[dash],
+                                  width=2.0 if dash == "solid" else 1.5))
+        self.figure.show(round(self.width * self.dpi), round(self.height * self.dpi), 3, panels, lines)
 
     def _repr_mimebundle_(self, **kwargs):
-        """The live widget, plus a PNG of the figure and the status line for viewers without a kernel."""
+        """The live app, plus a PNG of the panels and the status line for viewers without a kernel."""
         bundle = self.widget._repr_mimebundle_(**kwargs)
         data = bundle[0] if isinstance(bundle, tuple) else bundle
-        png = base64.b64encode(bytes(self.image.value)).decode("ascii")  # as a notebook stores a PNG
-        data = dict(data, **{"image/png": png, "text/plain": self.status_line})
+        if self.result is not None:
+            buffer = io.BytesIO()
+            # the same pixels, but never fewer inches than the default's: below that the panels' text crowds them out
+            grow = max(1.0, 13.0 / self.width, 7.2 / self.height)
+            plotting.explorer_figure(self.result, self.width * grow, self.height * grow, self.dpi / grow).savefig(
+                buffer, format="png", dpi="figure")  # the figure's own pixels, whatever savefig.dpi says
+            data = dict(data, **{"image/png": base64.b64encode(buffer.getvalue()).decode("ascii")})
+        data = dict(data, **{"text/plain": self.status_line})
         return (data, bundle[1]) if isinstance(bundle, tuple) else data

@@ -2,10 +2,11 @@
 
 Each ``plot_*`` function takes an ``ax`` (a :class:`matplotlib.axes.Axes`)
 and a :class:`~mrac_lesson.simulation.SimulationResult`, draws on it, labels
-it and returns the artists it drew, so that a widget can later move them in
-place (the explorer of ``08_explorer`` does). :func:`lesson_figures` builds
+it and returns the artists it drew, so that a caller can restyle them or move
+them to new data. :func:`lesson_figures` builds
 the lesson's two figures as standalone :class:`~matplotlib.figure.Figure`
-objects (for the command line).
+objects (for the command line); :func:`explorer_figure` draws the explorer's six panels as one (the picture
+the explorer carries for readers without a kernel).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullLocator, SymmetricalLogLocator
 
 __all__ = [
     "PROJECTOR_STYLE",
@@ -26,6 +28,7 @@ __all__ = [
     "plot_control",
     "plot_error_norm",
     "lesson_figures",
+    "explorer_figure",
 ]
 
 #: Sizes legible on a 1280 x 720 projector: text at 12-14 pt for a figure shown at 100 dpi, thicker lines.
@@ -144,3 +147,51 @@ def lesson_figures(result, dpi: int = 100):
         plot_parameters(fig_parameters.add_subplot(), result, legend=None)
         fig_parameters.axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig_tracking, fig_parameters
+
+
+def explorer_figure(result, width: float = 13.0, height: float = 7.2, dpi: float = 80):
+    """The explorer's six panels for ``result`` as one :class:`~matplotlib.figure.Figure` (not registered with pyplot).
+
+    Tracking, estimates, control (top row); ``V``, the mixed term, ``||e||`` (bottom row). Each legend sits
+    above its panel, so that it covers no curve; the mixed term has a panel of its own (with the right sign
+    it is zero at every t, and on a second axis of the ``V`` panel it would lie on ``V``). A run that diverged
+    is shown up to just past its stop (a red dashed line) on symmetric-log axes.
+    """
+    stop = result.t_stop
+    end = min(result.t_final, 1.15 * stop) if stop is not None else result.t_final
+    with matplotlib.rc_context(PROJECTOR_STYLE):
+        fig = Figure(figsize=(width, height), dpi=dpi, layout="constrained")
+        axes = fig.subplots(2, 3).ravel()
+        plot_tracking(axes[0], result, states=None, legend=None)
+        plot_parameters(axes[1], result, legend=None)
+        plot_control(axes[2], result)
+        plot_lyapunov(axes[3], result, legend=None)
+        plot_mixed_term(axes[4], result)
+        plot_error_norm(axes[5], result)[0].set_label(r"$\|e(t)\|$")
+        axes[0].set_ylabel(f"$x$ {STATE_UNITS}")
+        for k, (plant, model) in enumerate(zip(axes[0].lines[::2], axes[0].lines[1::2])):
+            plant.set_label(f"$x_{k + 1}$")
+            model.set_label(f"$x_{{m{k + 1}}}$")
+        axes[1].set_ylabel("estimate (controller units)")
+        axes[4].set_ylabel("mixed term (energy units / s)", color="k")
+        axes[4].lines[0].set_label("mixed term (0 with the right sign)")
+        inside = slice(0, max(result.t.size - 1, 1)) if stop is not None else slice(None)
+        for ax in axes:
+            ax.set_title("")
+            ax.set_xlim(0.0, end)
+            if stop is not None:
+                ax.axvline(stop, color="r", ls="--", lw=1.2)
+            if stop is not None and ax is not axes[5]:  # the growth in decades, the sample past the bound left out
+                values = np.concatenate([line.get_ydata()[inside] if len(line.get_ydata()) > 2 else
+                                         line.get_ydata() for line in ax.lines[:-1]])
+                ax.set_yscale("symlog", linthresh=1.0)
+                ax.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=1.0, subs=[1.0]))
+                ax.yaxis.get_major_locator().set_params(numticks=6)
+                ax.yaxis.set_minor_locator(NullLocator())
+                ax.set_ylim(min(values.min() * 1.5, -0.5), max(values.max() * 1.5, 0.5))
+            handles = [line for line in ax.lines if not line.get_label().startswith("_")]
+            ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=min(len(handles), 4),
+                      frameon=False, borderaxespad=0.2, handlelength=1.6, columnspacing=0.8)
+        for ax in axes[:3]:
+            ax.set_xlabel("")
+    return fig
