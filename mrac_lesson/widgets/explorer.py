@@ -63,7 +63,7 @@ FIGURE_BOUNDS = {"dpi": (40.0, 300.0), "width": (600, 4000), "height": (400, 400
 OWN_COMMAND = "the spec's r(t)"
 COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
 #: Each panel's name for its y axis, with units (the time axis is plotting.TIME_LABEL).
-UNITS = ("x (state units)", "θ̂ (controller units)", "u (input units)", "V (energy units)",
+UNITS = ("x (state units)", "θ̂ (parameter units)", "u (input units)", "V (energy units)",
          "rate (energy units / s)", "‖e‖ (state units)")
 DASHES = {"solid": [], "dash": [7, 4], "dot": [2, 3]}
 

@@ -43,7 +43,7 @@ PROJECTOR_STYLE = {
 
 TIME_LABEL = "time t (s)"
 STATE_UNITS = "(state units)"
-MIXED_LABEL = r"mixed term $(b_p-|b_p|s_b)\,\sigma_e\tilde\theta^T\omega$"
+MIXED_LABEL = r"mixed term $(b_p-|b_p|\hat s_b)\,\sigma_e\tilde\theta^T\omega$"
 
 
 def _finish(ax, ylabel, title=None, legend="best"):
@@ -90,7 +90,9 @@ def plot_parameters(ax, result, show_star: bool = True, legend="best"):
         lines.append(line)
         if show_star:
             stars.append(ax.axhline(result.theta_star[k], color=line.get_color(), ls="--", lw=1.0))
-    _finish(ax, "parameter estimate (controller units)", r"Estimates $\hat\theta$ (dashed: $\theta^*$)", legend)
+    if show_star:  # one legend entry for the dashed lines, in grey: their colours are the estimates'
+        ax.plot([], [], color="0.35", ls="--", lw=1.0, label=r"$\theta^*$ (dashed)")
+    _finish(ax, "parameter estimate (parameter units)", r"Estimates $\hat\theta$ (dashed: $\theta^*$)", legend)
     return lines, stars
 
 
@@ -113,7 +115,8 @@ def plot_lyapunov_rate(ax, result):
     """Chain-rule ``V_dot`` with its two parts: ``-1/2 e^T Q e`` and the mixed term."""
     lines = ax.plot(result.t, result.V_dot, label=r"$\dot V$ (chain rule)")
     lines += ax.plot(result.t, result.dissipation, "--", label=r"$-\frac{1}{2}e^TQe$")
-    lines += ax.plot(result.t, result.mixed_term, ":", label=MIXED_LABEL)
+    # labelled by name only: written out, it would be the answer of 03's derive-V_dot exercise
+    lines += ax.plot(result.t, result.mixed_term, ":", label="mixed term")
     _finish(ax, r"$\dot V$ (energy units / s)", "Rate of change of V")
     return lines
 
@@ -127,7 +130,7 @@ def plot_control(ax, result, legend=None):
 
 def plot_error_norm(ax, result):
     """``||e(t)||`` on a log scale."""
-    norm = np.linalg.norm(result.e, axis=1)
+    norm = np.hypot.reduce(result.e, axis=1)  # no overflow where e is huge (a diverging run)
     lines = ax.semilogy(result.t, np.maximum(norm, 1e-300), label=r"$\|e(t)\|$")
     _finish(ax, r"$\|e\|$ (state units)", "Tracking-error norm")
     return lines
@@ -172,7 +175,7 @@ def explorer_figure(result, width: float = 13.0, height: float = 7.2, dpi: float
         for k, (plant, model) in enumerate(zip(axes[0].lines[::2], axes[0].lines[1::2])):
             plant.set_label(f"$x_{k + 1}$")
             model.set_label(f"$x_{{m{k + 1}}}$")
-        axes[1].set_ylabel("estimate (controller units)")
+        axes[1].set_ylabel("estimate (parameter units)")
         axes[4].set_ylabel("mixed term (energy units / s)", color="k")
         axes[4].lines[0].set_label("mixed term (0 with the right sign)")
         inside = slice(0, max(result.t.size - 1, 1)) if stop is not None else slice(None)
