@@ -247,11 +247,16 @@ def _main(argv) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "notebooks":
         return _notebooks_main(argv[1:])
-    if argv and argv[0] == "reading-copy":
-        from .classroom.reading_copy import main as reading_copy_main
+    if argv and argv[0] in _CLASSROOM_COMMANDS:
+        import importlib
 
-        return reading_copy_main(argv[1:], prog=_command_prog("reading-copy"))
+        command = importlib.import_module(f".classroom.{_CLASSROOM_COMMANDS[argv[0]]}", __package__)
+        return command.main(argv[1:], prog=_command_prog(argv[0]))
     return _simulate_main(argv)
+
+
+#: The classroom's commands (``mrac-lesson COMMAND ...``), each the ``main`` of a module of mrac_lesson.classroom.
+_CLASSROOM_COMMANDS = {"reading-copy": "reading_copy", "course": "course"}
 
 
 def _simulate_main(argv) -> int:
