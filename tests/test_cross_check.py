@@ -177,3 +177,37 @@ def test_the_violations_of_notebook_12_are_refused():
     with pytest.raises(ml.MRACInputError) as info:
         cc.cross_check(u_max=1.0)
     assert info.value.parameter == "u_max"
+
+
+def test_the_symbolic_role_is_the_lessons_ndsolvevalue_and_the_table_stays_aligned(checks):
+    assert cc.ROLES["symbolic"] == "Mathematica NDSolveValue", "the lesson's notebook calls NDSolveValue"
+    text = cc.table_text(list(checks.values()) + [cc.rhs_check(samples=10)])
+    header, rule, *rows = text.splitlines()
+    assert len(rule) == len(header) and all(len(row) == len(header) for row in rows), \
+        "every row of the table should line up with its header"
+
+
+def test_the_tolerance_labels_are_legible_and_off_the_curves(checks):
+    """The labels at the projector style's size, each clear of every curve of its panel (the wrong-sign panel
+    too, where the adaptive solvers come close to the 1e-12 line)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from mrac_lesson.widgets.plotting import PROJECTOR_STYLE
+
+    fig = Figure(figsize=(15, 4.8), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 3, sharey=True)
+    for ax, check in zip(axes, checks.values()):
+        cc.plot_deviations(ax, check, legend=ax is axes[-1])
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax, (case, check) in zip(axes, checks.items()):
+        labels = [text for text in ax.texts if text.get_text().startswith("tolerance")]
+        assert len(labels) == 2, f"{case}: one label per tolerance line"
+        for label in labels:
+            assert label.get_fontsize() >= PROJECTOR_STYLE["legend.fontsize"], f"{case}: a label too small to project"
+            box = label.get_window_extent(renderer).transformed(ax.transData.inverted())
+            for line in ax.get_lines()[:len(cc.ENVIRONMENTS) - 1]:
+                t, gap = line.get_xdata(), line.get_ydata()
+                inside = (t >= box.x0) & (t <= box.x1) & (gap >= box.y0) & (gap <= box.y1)
+                assert not inside.any(), f"{case}: the label {label.get_text()!r} covers the {line.get_label()} curve"
+            assert ax.get_ylim()[1] >= box.y1, f"{case}: the label {label.get_text()!r} leaves the axes"

@@ -28,7 +28,7 @@ def test_wrong_sign_keeps_every_sample_before_the_stop(wrong_sign_run, lesson_ru
     assert np.all(np.isfinite(res.z)) and np.max(np.abs(res.z)) <= WRONG_SIGN_BOUND
     for name in ("u", "V", "V_dot", "mixed_term", "sigma_e", "dissipation"):
         assert getattr(res, name).shape == (kept,)
-    # the lesson's landmarks of the blow-up
+    # the suite's figures of the blow-up (computed here; the lesson prints none)
     at = lambda t: np.linalg.norm(res.e[np.argmin(np.abs(res.t - t))])  # noqa: E731
     assert at(0.5) == pytest.approx(1.31, abs=0.01)
     assert at(1.4) == pytest.approx(18.8, abs=0.05)

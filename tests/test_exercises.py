@@ -3,13 +3,20 @@
 Every worked solution (a function of its exercise's module, shown only when the reader asks with
 ``ml.exercises.solution(name)``) is run here and must satisfy its own checker; every checker is fed the
 typical wrong answers its exercise lists; every exercise is found in its notebook with an answer cell, and
-with no solution code a Run All would execute.
+with no solution code a Run All would execute. And, for every checker at once (issue 21, class 6): a verdict
+within a bounded time whatever the answer, a message of bounded length, and a set refused where order matters.
 """
 
+import itertools
 import re
+import signal
+import sys
+import threading
+import time
 from pathlib import Path
 
 import nbformat
+import numpy as np
 import pytest
 
 from mrac_lesson import exercises
@@ -119,3 +126,218 @@ def test_a_name_that_is_not_text_gets_words():
 def test_unknown_exercise_is_named_not_raised():
     verdict = exercises.check("no_such_exercise", 1)
     assert verdict.correct is False and "no exercise called" in verdict.message
+
+
+# --- every checker answers soon, briefly and in words, whatever it is given (issue 21, class 6) -----------------
+
+class _RaisingNumber:
+    def __float__(self):
+        raise RuntimeError("no float here")
+
+    def __array__(self, *args, **kwargs):
+        raise RuntimeError("no array here")
+
+
+#: Hostile answers: huge, deep, slow to print, or objects that raise when read.
+HOSTILE = {
+    "tower of powers": "9**9**9**9",
+    "200-term text": " + ".join(f"{k}*x**{k}" for k in range(200)),
+    "million characters": "1" * 1_000_000,
+    "huge integer": 10 ** 5000,
+    "million numbers": np.ones(1_000_000),
+    "long list": list(range(100_000)),
+    "raising number": _RaisingNumber(),
+    "pair of raising numbers": (_RaisingNumber(), _RaisingNumber()),
+    "bytes sign": b"+1",
+    "bytearray sign": bytearray(b"-1"),
+    "complex pair": (1 + 2j, 3j),
+}
+
+
+@pytest.fixture
+def register(monkeypatch):
+    """Register a throw-away exercise (removed after the test) and return its name."""
+    def add(checker, name="_throwaway", ordered=None, hint=""):
+        monkeypatch.setitem(exercises.EXERCISES, name, exercises.Exercise(
+            name, "99_none", "recall", "a test", checker, (1, 2), hint=hint, ordered=ordered))
+        return name
+    return add
+
+
+@pytest.fixture
+def quick(monkeypatch):
+    """A short time bound, so that a stopped checker ends the test soon."""
+    monkeypatch.setattr(exercises, "CHECK_SECONDS", 0.3)
+    monkeypatch.setattr(exercises, "CHECK_WALL_SECONDS", 1.5)
+
+
+def _spin(answer):
+    while True:
+        pass
+
+
+def _sleep(answer):
+    time.sleep(600)
+
+
+def _swallow(answer):            # a checker that catches everything it can
+    while True:
+        try:
+            while True:
+                pass
+        except Exception:
+            pass
+
+
+@pytest.mark.parametrize("checker", [_spin, _sleep, _swallow], ids=["busy", "waiting", "catching"])
+def test_a_checker_that_does_not_return_is_stopped_with_a_verdict_in_words(register, quick, checker):
+    name = register(checker)
+    before = (signal.getsignal(signal.SIGALRM), signal.getitimer(signal.ITIMER_REAL))
+    start = time.monotonic()
+    verdict = exercises.check(name, 1.0)
+    elapsed = time.monotonic() - start
+    assert verdict.correct is False and "took longer than" in verdict.message, verdict.message
+    assert elapsed < exercises.CHECK_WALL_SECONDS + 1.0, f"the checker should be stopped soon, took {elapsed:.1f} s"
+    assert (signal.getsignal(signal.SIGALRM), signal.getitimer(signal.ITIMER_REAL)) == before, \
+        "the check should leave the alarm's handler and timer as it found them"
+
+
+def test_an_import_inside_a_checker_does_not_count_against_its_time(register, quick, tmp_path, monkeypatch):
+    (tmp_path / "_slow_to_import.py").write_text(
+        "import time\nstart = time.process_time()\nwhile time.process_time() - start < 0.8:\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "_slow_to_import", raising=False)
+
+    def checker(answer):
+        import _slow_to_import  # noqa: F401 - a first import (sympy's takes about a second) is not the checker's
+        return True, "read after a slow import"
+    verdict = exercises.check(register(checker), 1.0)
+    assert verdict.correct is True, f"a first import should not stop the checker: {verdict.message}"
+
+
+def test_a_timer_the_caller_set_is_left_alone(register):
+    def checker(answer):
+        return True, "checked"
+    name = register(checker)
+    previous = signal.signal(signal.SIGALRM, lambda *args: None)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 30.0)
+        assert exercises.check(name, 1.0).correct is True, "the check runs under the caller's timer"
+        remaining = signal.getitimer(signal.ITIMER_REAL)[0]
+        assert 25.0 < remaining <= 30.0, f"the caller's timer should keep running, {remaining} s left"
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def test_a_check_off_the_main_thread_runs_as_is():
+    results = []
+    thread = threading.Thread(target=lambda: results.append(exercises.check("P_by_hand", [[1, 0], [0, 1]])))
+    thread.start()
+    thread.join(30)
+    assert results and results[0].correct is False and results[0].message, "a verdict in words on any thread"
+
+
+def test_a_message_quoting_a_huge_answer_is_cut_in_the_middle(register):
+    name = register(lambda answer: (False, "your sum " + " + ".join(f"x**{k}" for k in range(20_000))
+                                    + " misses the term b_p"))
+    message = exercises.check(name, 1.0).message
+    assert len(message) <= exercises.MAX_MESSAGE_CHARS, f"the message is {len(message):,} characters long"
+    assert message.startswith("your sum x**0") and message.endswith("misses the term b_p"), \
+        "the checker's own words around the quote are kept"
+    assert "characters left out" in message, "the cut is said"
+
+
+def test_a_checker_returning_something_odd_still_gives_a_verdict(register):
+    assert exercises.check(register(lambda a: np.array([True, False])), 1.0).correct is False
+    assert exercises.check(register(lambda a: None, name="_other"), 1.0).correct is False
+
+
+@pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
+def test_every_checker_answers_hostile_input_soon_and_briefly(exercise):
+    for label, answer in HOSTILE.items():
+        start = time.monotonic()
+        verdict = exercises.check(exercise.name, answer)
+        elapsed = time.monotonic() - start
+        assert verdict.correct is False, f"{exercise.name}: accepted the {label}"
+        assert elapsed < exercises.CHECK_WALL_SECONDS + 1.0, f"{exercise.name}: the {label} took {elapsed:.1f} s"
+        assert 0 < len(verdict.message) <= exercises.MAX_MESSAGE_CHARS + len(exercise.hint) + 10, \
+            f"{exercise.name}: the {label} got a message of {len(verdict.message):,} characters"
+        assert not re.search(r"\b[A-Z]\w*(Error|Exception)\b", verdict.message), \
+            f"{exercise.name}: the {label} got {verdict.message}"
+
+
+def _hashable_items(answer):
+    """The items of an ordered answer as a list of hashables, or None when it has none (or is not a sequence)."""
+    if isinstance(answer, np.ndarray):
+        answer = answer.tolist()
+    if not isinstance(answer, (tuple, list)) or len(answer) < 2:
+        return None
+    items = [tuple(item) if isinstance(item, list) and all(not isinstance(x, list) for x in item) else item
+             for item in answer]
+    try:
+        if len(set(items)) != len(items):
+            return None
+    except TypeError:
+        return None
+    return items
+
+
+def test_a_set_is_accepted_only_where_the_order_of_its_items_does_not_matter():
+    tried = 0
+    for exercise in ALL:
+        items = _hashable_items(exercise.solution())
+        if items is None:          # the worked answer is no sequence of distinct plain items
+            continue
+        tried += 1
+        verdict = exercises.check(exercise.name, set(items))
+        orders = [exercises.check(exercise.name, list(order)).correct
+                  for order in itertools.islice(itertools.permutations(items), 24)]
+        if verdict.correct:
+            assert all(orders), f"{exercise.name}: a set was accepted where the order of its items matters"
+        else:
+            assert "no order" in verdict.message or not any(orders), \
+                f"{exercise.name}: a set refused without saying that it has no order: {verdict.message}"
+    assert tried >= 10, f"only {tried} exercises have an answer a set could be mistaken for"
+
+
+def test_a_set_given_for_an_ordered_pair_is_refused_in_words():
+    relation = exercises.check("step_relation_bm8", {(2.0, 0.0, 1.0), 1.0})           # (w, d) as a set
+    assert relation.correct is False and "no order" in relation.message, relation.message
+    pair = exercises.check("kp_rho_factored", {1.5, 1})
+    assert pair.correct is False and "no order" in pair.message and "subscriptable" not in pair.message, pair.message
+    letters = exercises.check("barbalat_conditions", {"A", "B", "C"})                 # a set of letters is meant
+    assert letters.correct is True, letters.message
+
+
+def test_an_exercise_can_say_its_answer_is_ordered_or_not(register):
+    seen = []
+
+    def checker(answer):
+        seen.append(answer)
+        return True, "fine"
+    assert exercises.check(register(checker, ordered=True), {1, 2}).correct is False and not seen, \
+        "an ordered answer's set is refused before the checker sees it"
+    assert exercises.check(register(checker, name="_unordered", ordered=False), {1, 2}).correct is True
+    assert seen == [{1, 2}], "an unordered answer's set goes to the checker once, as it is"
+
+
+@pytest.mark.parametrize("answer", [{1.0, 2.0}, frozenset({1.0, 2.0}), [{1.0}, {2.0}], ({1.0, 2.0}, 3.0)])
+def test_the_shared_readers_refuse_a_set_in_words(answer):
+    with pytest.raises(ValueError, match="no order"):
+        exercises.read_numbers(answer, (2,), "a pair (a, b)")
+    assert exercises.read_number(answer) is None
+    value, message = exercises.answer_vector(answer, 2, "the pair")
+    assert value is None and "no order" in message, message
+
+
+def test_the_shared_readers_refuse_complex_numbers_and_raising_objects():
+    with pytest.raises(ValueError, match="complex"):
+        exercises.read_numbers([1 + 2j, 3.0], (2,), "two real numbers")
+    with pytest.raises(ValueError):
+        exercises.read_numbers(_RaisingNumber(), (2,), "two real numbers")
+    assert exercises.read_number(_RaisingNumber()) is None
+    value, message = exercises.answer_number(b"+1", "the sign", parse_text=True)
+    assert value is None and "not the text" in message, "bytes are no number, nor a sign"
+    value, message = exercises.answer_number("x" * 100_000, "k_p", parse_text=True)
+    assert value is None and len(message) < 200, "a long text is quoted in part"

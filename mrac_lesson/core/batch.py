@@ -15,6 +15,11 @@ the bound and the options (``disturbance``, ``u_max``, ``tau_a``,
 Only summaries are kept per run (final state, peaks, status), so a sweep of
 thousands of runs stays small in memory; rerun one case with
 :func:`~mrac_lesson.simulate` (``sweep.spec_of(j)``) to see its trajectory.
+
+A sweep's work and memory are bounded as one run's are (:data:`~mrac_lesson.spec.MAX_STEPS`,
+:data:`~mrac_lesson.spec.MAX_TRAJECTORY_BYTES`): at most :data:`MAX_SWEEP_STEPS` steps over all its runs
+and :data:`MAX_SWEEP_BYTES` for its per-run values, refused before any run starts with the size it would
+need (:func:`sweep_size`).
 """
 
 from __future__ import annotations
@@ -33,16 +38,23 @@ from .errors import MRACInputError
 from .references import as_reference, sample_reference
 from .simulation import (H_RHO_LIMIT, STATUS_DIVERGED, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS, disturbance_samples,
                          energy_rose, finite_bound, status_of, stop_reason)
-from .spec import FIELDS, LoopSpec, check_keywords, spec_from
+from .spec import FIELDS, MAX_TRAJECTORY_BYTES, LoopSpec, check_keywords, spec_from
 from .systems import companion_matrix
 from .validation import (as_finite_scalar, as_finite_vector, as_gain, as_positive_scalar, as_sign, as_spd_matrix,
-                         short_repr)
+                         is_whole_number, short_repr)
 from .values import ArrayValue, read_only
 
-__all__ = ["BatchResult", "simulate_batch", "SWEEPABLE"]
+__all__ = ["BatchResult", "simulate_batch", "sweep_size", "SWEEPABLE", "MAX_SWEEP_STEPS", "MAX_SWEEP_BYTES"]
 
 #: Settings that may differ from run to run, with the rule that checks one run's value.
 SWEEPABLE = ("a_p", "b_p", "sign_b", "Gamma", "x0", "xm0", "theta0", "ref_amplitude")
+#: Most RK4 steps of one sweep, over all its runs: 100,000 runs of the lesson's example (10,000 steps each, the
+#: largest Monte Carlo of ``topics.sweeps``), a minute or two on a laptop; a larger sweep is refused before it starts.
+MAX_SWEEP_STEPS = 1_000_000_000
+#: Most memory a sweep's per-run values (the checked columns, the states, the summaries) may take.
+MAX_SWEEP_BYTES = MAX_TRAJECTORY_BYTES
+#: Bytes a Python object and its place in a list cost beside its numbers (a checked item of a column).
+_ITEM_OVERHEAD = 120
 #: Runs per chunk between progress reports.
 CHUNK = 500
 #: Seconds a sweep runs before its progress is shown.
@@ -126,6 +138,9 @@ class BatchResult(ArrayValue):
 
     def spec_of(self, j: int) -> LoopSpec:
         """The full settings of run ``j``, to rerun it with :func:`~mrac_lesson.simulate`."""
+        if not is_whole_number(j) or not -self.runs <= j < self.runs:
+            raise MRACInputError("j", f"must be a run number in 0..{self.runs - 1}, got {short_repr(j)}")
+        j = int(j)
         return self.spec.replace(**{name: _plain(values[j]) for name, values in self.columns.items()})
 
 
@@ -134,12 +149,49 @@ def _plain(value):
     return float(value) if value.ndim == 0 else value.tolist()
 
 
+def sweep_size(spec: LoopSpec, runs: int, swept=()) -> tuple:
+    """``(steps, bytes)`` a sweep of ``runs`` runs of ``spec`` needs: its RK4 steps over all runs, and the memory
+    of its per-run values (the settings ``swept`` checked one by one, the initial, final and rejected states,
+    the plant and gain matrices, the matching parameters and the summaries), in bytes.
+
+    :func:`simulate_batch` refuses a sweep beyond :data:`MAX_SWEEP_STEPS` or :data:`MAX_SWEEP_BYTES`.
+    """
+    n, state = spec.order, spec.state_size
+    item = {"a_p": n, "Gamma": (n + 1) ** 2, "x0": n, "xm0": n, "theta0": n + 1}
+    # each column kept as one array; while it is checked, also as a list of one Python object per run
+    per_column = sum(8 * item.get(name, 1) for name in swept)
+    per_column += max((8 * item.get(name, 1) + _ITEM_OVERHEAD for name in swept), default=0)
+    numbers = (3 * state                              # z0, z_final, z_rejected
+               + len(BATCH_STATS) + 4                 # the kernel's statistics and their integer copies
+               + n * n + (n + 1) ** 2 + 3             # A_p, Gamma, b_p, sign_b, r_scale as the kernel reads them
+               + (n + 1) + n + 8)                     # theta*, e(T), status, t_stop, ||e||, peaks, h rho, t_settle
+    return int(runs) * int(spec.steps), int(runs) * (8 * numbers + per_column)
+
+
+def _check_size(spec: LoopSpec, runs: int, columns) -> None:
+    """Refuse, naming the first swept setting (it sets the number of runs), a sweep beyond the bounds."""
+    steps, size = sweep_size(spec, runs, tuple(columns))
+    name = next(iter(columns))
+    if steps > MAX_SWEEP_STEPS:
+        raise MRACInputError(name, f"{runs:,} runs of {spec.steps:,} steps each would take {steps:,} steps, more "
+                                   f"than {MAX_SWEEP_STEPS:,} in one sweep: split it into smaller sweeps, or use a "
+                                   "larger dt or a shorter t_final in spec=")
+    if size > MAX_SWEEP_BYTES:
+        raise MRACInputError(name, f"{runs:,} runs would need {size / 1024 ** 3:.1f} GiB for the sweep's per-run "
+                                   f"values (limit {MAX_SWEEP_BYTES / 1024 ** 3:.0f} GiB): split it into smaller "
+                                   "sweeps")
+
+
 def _column(name, values, runs, check):
     """The per-run values of one swept setting, each passed through ``check`` (ragged items are fine here)."""
     if not isinstance(values, (list, tuple, np.ndarray)) or isinstance(values, np.ndarray) and values.ndim == 0:
         raise MRACInputError(name, f"a sweep takes one value per run (a list or an array), got "
                                    f"{short_repr(values)}; set a value shared by every run in spec= instead")
-    items = list(values)
+    try:
+        items = list(values)
+    except Exception:  # an iteration that raises
+        raise MRACInputError(name, f"a sweep takes one value per run (a list or an array), got "
+                                   f"{short_repr(values)}") from None
     if len(items) != runs:
         raise MRACInputError(name, f"has {len(items)} values but the sweep has {runs} runs")
     return [check(item) for item in items]
@@ -212,6 +264,14 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
     -------
     BatchResult
 
+    Raises
+    ------
+    MRACInputError
+        For a bad value (naming its setting, as :class:`~mrac_lesson.LoopSpec` does), and, before any run
+        starts, for a sweep beyond :data:`MAX_SWEEP_STEPS` steps over all its runs or :data:`MAX_SWEEP_BYTES`
+        of per-run values (:func:`sweep_size`), naming the first swept setting and saying the size it would
+        need.
+
     Examples
     --------
     >>> sweep = simulate_batch(b_p=np.linspace(0.5, 4.0, 8))
@@ -233,10 +293,10 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
     lengths = {}
     for name, values in columns.items():
         try:
-            if isinstance(values, (str, bytes)):
+            if isinstance(values, (str, bytes)) or isinstance(values, np.ndarray) and values.ndim == 0:
                 raise TypeError
-            lengths[name] = len(values)
-        except TypeError:
+            lengths[name] = int(len(values))
+        except Exception:  # no len(), or one that raises
             raise MRACInputError(name, f"a sweep takes one value per run (a list or an array), got "
                                        f"{short_repr(values)}; set a value shared by every run in spec= "
                                        "instead") from None
@@ -248,6 +308,7 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
             raise MRACInputError(name, f"has {size} values but {next(iter(lengths))} has {runs}: every swept "
                                        "setting needs one value per run")
 
+    _check_size(spec, runs, columns)  # before any value is read: a million runs are refused at once
     loop = ClosedLoop(spec)  # the shared part: model, Q, P
     n = spec.order
     rules = _rules(n)

@@ -5,7 +5,9 @@ callable ``r(t)`` written by the reader: vectorised (``np.sin``), scalar only
 (``math.sin``), constant (``lambda t: 0.5``) or returning a list. Every one
 goes through :func:`as_reference`, the single validation path, which turns it
 into a :class:`Reference` that evaluates on arrays of times and rejects
-values that are not finite real numbers. ``amplitude`` scales every kind,
+values that are not finite real numbers or exceed ``1e50`` in magnitude (the
+limit of every value, :data:`~mrac_lesson.validation.MAX_MAGNITUDE`), with
+whatever the callable raises or returns turned into an ``MRACInputError``. ``amplitude`` scales every kind,
 callables included, so ``ref_amplitude`` means the same thing everywhere.
 """
 
@@ -17,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MRACInputError
-from .validation import as_finite_scalar, as_positive_scalar, as_real_array, short_repr
+from .validation import MAX_MAGNITUDE, as_finite_scalar, as_positive_scalar, as_real_array, short_repr
 
 __all__ = ["Step", "Sine", "Square", "MultiSine", "Reference", "as_reference", "as_disturbance", "make_reference",
            "sample_reference", "REFERENCE_KINDS"]
@@ -106,6 +108,9 @@ def make_reference(kind, amplitude, frequency):
 
     The values the suite uses by default are those of :data:`~mrac_lesson.spec.LESSON_EXAMPLE`.
     """
+    if not isinstance(kind, str) or kind not in REFERENCE_KINDS:
+        raise MRACInputError("reference", f"must be one of {', '.join(REFERENCE_KINDS)} or a callable r(t), "
+                                          f"got {short_repr(kind)}")
     amplitude = as_finite_scalar(amplitude, "ref_amplitude")
     if kind == "step":
         return Step(amplitude)
@@ -140,7 +145,7 @@ class Reference:
         return "d" if self.parameter == "disturbance" else "r"
 
     def __call__(self, t):
-        t = np.asarray(t, dtype=float)
+        t = as_real_array(t, "t", "times in s")
         return sample_reference(self, t.reshape(-1)).reshape(t.shape)
 
     def at(self, t: float) -> float:
@@ -148,6 +153,17 @@ class Reference:
         if isinstance(self.function, (Step, Sine, MultiSine)):  # Square is a Sine
             return self.scale * self.function.at(t)
         return float(sample_reference(self, np.array([t]))[0])
+
+
+def _said(exc: BaseException) -> str:
+    """``": <what the exception says>"``, cut to one short line (an exception's text may be long, or fail)."""
+    try:
+        text = " ".join(str(exc).split())
+    except Exception:
+        return ""
+    if not text:
+        return ""
+    return ": " + (text if len(text) <= 200 else text[:197] + "...")
 
 
 def _evaluate(function, t, vectorised: bool):
@@ -163,14 +179,14 @@ def sample_reference(reference, t) -> np.ndarray:
             raise MRACInputError("reference", "sample a named command through as_reference(name, amplitude, "
                                               "frequency)")
         reference = as_reference(reference, 1.0, None)
-    t = np.asarray(t, dtype=float).reshape(-1)
+    t = as_real_array(t, "t", "times in s").reshape(-1)
     name, sym = reference.parameter, reference.symbol
     try:
         raw = _evaluate(reference.function, t, reference.vectorised)
     except MRACInputError:
         raise
     except Exception as exc:  # a reader's r(t) may raise anything: say so in one line
-        raise MRACInputError(name, f"{sym}(t) raised {type(exc).__name__}: {exc}") from None
+        raise MRACInputError(name, f"{sym}(t) raised {type(exc).__name__}{_said(exc)}") from None
     values = as_real_array(raw, name, f"numbers (one value of {sym} per time)")
     if values.ndim == 0:
         values = np.full(t.shape, float(values))  # a constant command such as lambda t: 0.5
@@ -179,11 +195,23 @@ def sample_reference(reference, t) -> np.ndarray:
     else:
         raise MRACInputError(name, f"{sym}(t) must give one number per time: {t.size} times gave "
                                    f"{values.size} values of shape {values.shape}")
-    values = values * reference.scale
+    _check_samples(values, t, name, sym, "")
+    values = values * reference.scale               # both at most MAX_MAGNITUDE: no overflow
+    if reference.scale != 1.0:
+        _check_samples(values, t, name, sym, f" (times the amplitude {reference.scale:g})")
+    return np.ascontiguousarray(values)
+
+
+def _check_samples(values, t, name, sym, scaled):
+    """Refuse a sample that is not finite or beyond :data:`~mrac_lesson.validation.MAX_MAGNITUDE` (as every value)."""
     if not np.all(np.isfinite(values)):
         bad = t[~np.isfinite(values)][0]
-        raise MRACInputError(name, f"{sym}(t) is not finite at t = {bad:g} s")
-    return np.ascontiguousarray(values)
+        raise MRACInputError(name, f"{sym}(t){scaled} is not finite at t = {bad:g} s")
+    over = np.abs(values) > MAX_MAGNITUDE
+    if over.any():
+        k = int(np.argmax(over))
+        raise MRACInputError(name, f"{sym}(t){scaled} = {values[k]:.3g} at t = {t[k]:g} s is beyond "
+                                   f"{MAX_MAGNITUDE:g} in magnitude, the limit of every value of the loop")
 
 
 def as_disturbance(disturbance) -> Reference | None:

@@ -14,8 +14,8 @@ adaptive solver    its MATLAB script (``ode45``)               ``ml.simulate(sol
                                                                ``rtol = 1e-8``, ``atol = 1e-10``
 block diagram      its Simulink model                          :mod:`mrac_lesson.block_diagram` (python-control,
                                                                DOP853, ``rtol = 1e-10``, ``atol = 1e-12``)
-symbolic           its Mathematica notebook (``NDSolve``)      :func:`mrac_lesson.symbolic.rhs_function`
-                                                               (sympy, lambdified) under ``solve_ivp`` LSODA,
+symbolic           its Mathematica notebook                    :func:`mrac_lesson.symbolic.rhs_function`
+                   (``NDSolveValue``)                          (sympy, lambdified) under ``solve_ivp`` LSODA,
                                                                ``rtol = 1e-10``, ``atol = 1e-12``
 =================  ==========================================  ================================================
 
@@ -55,6 +55,7 @@ from ..core.errors import MRACInputError
 from .plain_loop import plain_mrac_rk4
 from ..core.simulation import RK45_ATOL, RK45_RTOL, simulate
 from ..core.spec import LESSON_EXAMPLE, OPTIONS, LoopSpec, require_lesson_loop, spec_from
+from ..widgets.plotting import PROJECTOR_STYLE
 
 __all__ = ["ENVIRONMENTS", "ROLES", "METHODS", "IMPLEMENTS", "TOLERANCES", "RHS_TOLERANCE", "SYMBOLIC_METHOD",
            "SYMBOLIC_RTOL", "SYMBOLIC_ATOL", "standard_cases", "EnvironmentRun", "CheckRow", "CrossCheck",
@@ -70,7 +71,7 @@ ROLES = {
     "compiled": "C++ / Java programs",
     "adaptive solver": "MATLAB ode45",
     "block diagram": "Simulink model",
-    "symbolic": "Mathematica NDSolve",
+    "symbolic": "Mathematica NDSolveValue",
 }
 SYMBOLIC_METHOD = "LSODA"
 SYMBOLIC_RTOL = 1e-10
@@ -441,12 +442,17 @@ def csv_column_differences(path, reference) -> dict:
 
 # --- presenting it ------------------------------------------------------------------------------------------
 
+#: The role column of :func:`rhs_check`'s row (no environment of the lesson: sympy's right-hand side against numba's).
+_RHS_ROLE = "lambdify vs numba"
+
+
 def table_text(rows) -> str:
     """The rows (of one or several :class:`CrossCheck`, or :class:`CheckRow`\\ s) as a plain-text table."""
     flat = []
     for item in rows:
         flat.extend(item.rows if isinstance(item, CrossCheck) else [item])
-    header = (f"{'case':<18} {'environment':<16} {'lesson role':<20} {'max |dz|':>9} {'final |dz|':>10} "
+    width = max(len(role) for role in (*ROLES.values(), _RHS_ROLE, "lesson role"))
+    header = (f"{'case':<18} {'environment':<16} {'lesson role':<{width}} {'max |dz|':>9} {'final |dz|':>10} "
               f"{'tol x scale':>11} {'ok':>3} {'||e(T)||':>12} {'time (s)':>9}")
     lines = [header, "-" * len(header)]
     for row in flat:
@@ -454,7 +460,7 @@ def table_text(rows) -> str:
         reference = row.tolerance == 0.0 and row.environment == "compiled"
         tol = "reference" if reference else f"{row.tolerance * row.scale:.1e}"
         e_norm = "-" if np.isnan(row.final_error_norm) else f"{row.final_error_norm:.6e}"
-        lines.append(f"{row.case:<18} {row.environment:<16} {ROLES.get(row.environment, 'lambdify vs numba'):<20} "
+        lines.append(f"{row.case:<18} {row.environment:<16} {ROLES.get(row.environment, _RHS_ROLE):<{width}} "
                      f"{row.max_deviation:>9.1e} {final:>10} {tol:>11} {'yes' if row.passed else 'NO':>3} "
                      f"{e_norm:>12} {row.seconds:>9.3f}")
     return "\n".join(lines)
@@ -487,8 +493,43 @@ def plot_error_overlay(ax, check: CrossCheck, component: int = 0, legend: bool =
     ax.set_ylabel(rf"tracking error $e_{component + 1}$ (state units)")
     ax.set_title(f"{check.case}: $e_{component + 1}(t)$ from every environment")
     if legend:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # the style's size
     return lines
+
+
+def _label_spot(ax, curves, level: float, text: str, fontsize: float, tight: bool):
+    """Where the label ``text`` of the tolerance line at ``level`` sits clear of every curve: ``(x, y, va)``,
+    the label's right end at ``x``.
+
+    Its size on the axes is estimated from the font size and the axes' size (generously: the layout may
+    shrink the axes a little). It is tried just below its line (the tightest mark: only the plain script's
+    rounding lies below it) or just above (the others), from the right end leftwards, then a little farther
+    from the line, then on the other side; the first place whose box holds no sample of any curve is taken.
+    """
+    fig = ax.figure
+    box = ax.get_position()
+    width_px = box.width * fig.get_figwidth() * fig.dpi
+    height_px = box.height * fig.get_figheight() * fig.dpi
+    lo, hi = ax.get_ylim()
+    decades = np.log10(hi) - np.log10(lo)
+    x_lo, x_hi = ax.get_xlim()
+    size_px = fontsize * fig.dpi / 72.0
+    height = 1.2 * size_px / height_px * decades * 1.15             # decades of the axis the label covers
+    width = 0.56 * len(text) * size_px / width_px * (x_hi - x_lo) * 1.1   # 0.52 em a character, measured
+    t_lo, t_hi = min(float(np.min(t)) for t, _ in curves), max(float(np.max(t)) for t, _ in curves)
+    sides = ("top", "bottom") if tight else ("bottom", "top")
+    for va in sides:
+        for gap in (0.05, 0.2, 0.4, 0.6):                            # decades between the line and the label
+            for k in range(9):
+                right = t_hi - k * max(t_hi - t_lo - width, 0.0) / 8
+                if va == "top":
+                    band = (level / 10 ** (gap + height), level / 10 ** gap)
+                else:
+                    band = (level * 10 ** gap, level * 10 ** (gap + height))
+                if not any(np.any((t >= right - width) & (t <= right) & (g >= band[0]) & (g <= band[1]))
+                           for t, g in curves):
+                    return right, (band[1] if va == "top" else band[0]), va
+    return t_hi, (level / 10 ** 0.05 if tight else level * 10 ** 0.05), sides[0]
 
 
 def plot_deviations(ax, check: CrossCheck, legend: bool = True):
@@ -505,14 +546,21 @@ def plot_deviations(ax, check: CrossCheck, legend: bool = True):
         style = {key: value for key, value in _STYLES.get(name, {}).items() if key != "alpha"}
         lines += ax.semilogy(run.t[:k], gap, label=name, **style)
     marks = sorted({TOLERANCES[name] for name in check.runs if name != "compiled"})
-    for tolerance in marks:
-        ax.axhline(tolerance * scale, color="k", lw=0.8, ls=(0, (6, 3)))
-        # the tightest mark is labelled below its line (where only the plain script's rounding lies), the others above
-        ax.annotate(f"tolerance {tolerance:g} x {scale:.3g}", (core.t[-1], tolerance * scale), ha="right",
-                    va="top" if tolerance == marks[0] and len(marks) > 1 else "bottom", fontsize="x-small")
+    curves = [(np.asarray(line.get_xdata()), np.asarray(line.get_ydata())) for line in lines]
+    levels = [tolerance * scale for tolerance in marks]
+    if levels:
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, max(hi, max(levels) * 100))                  # room above the top mark for its label
+    fontsize = PROJECTOR_STYLE["legend.fontsize"]
+    for tolerance, level in zip(marks, levels):
+        ax.axhline(level, color="k", lw=0.8, ls=(0, (6, 3)))
+        text = f"tolerance {tolerance:g} x {scale:.3g}"
+        if curves:
+            x, y, va = _label_spot(ax, curves, level, text, fontsize, tight=tolerance == marks[0] and len(marks) > 1)
+            ax.text(x, y, text, ha="right", va=va, fontsize=fontsize)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(r"$\max_i |z_i - z_{\mathrm{core},i}|$ (state units)")
     ax.set_title(f"{check.case}: distance from the compiled core")
     if legend:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # the style's size
     return lines

@@ -21,14 +21,34 @@ so running every cell of a notebook gives no answer away; the tests run every
 solution through its checker. :func:`reveal` does the same for a prediction
 prompt: a run's figure is shown once the reader has written a prediction
 (:mod:`mrac_lesson.exercises.predictions`).
+
+Whatever the answer, :func:`check` gives a verdict in words, and soon:
+
+* a checker gets :data:`CHECK_SECONDS` of work (at most :data:`CHECK_WALL_SECONDS` on a busy machine; a
+  first import or a compilation of the kernels does not count). Past that it is stopped and the verdict
+  says so. The bound needs a POSIX system and the main thread (``signal.setitimer``), as in a notebook;
+  elsewhere, or under a timer the caller already set, the checker runs unbounded. Python-level work is
+  stopped at once, a single long C-level operation (a huge integer power) only when it returns, so the
+  checkers refuse such input by its size first;
+* a message quotes at most :data:`MAX_MESSAGE_CHARS` characters, cut in the middle (where a checker
+  quotes the answer);
+* a set (curly braces) has no order: it is accepted only where the checker gives the same verdict for its
+  items in every order it is tried in (a set of letters, of eigenvalues), and otherwise refused with words
+  saying why.
 """
 
 from __future__ import annotations
 
+import collections.abc
 import html
 import inspect
+import itertools
 import re
+import signal
+import sys
 import textwrap
+import threading
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -38,10 +58,23 @@ from ..core.validation import short_repr
 from .predictions import reveal
 
 __all__ = ["Exercise", "Verdict", "Solution", "check", "solution", "reveal", "register", "exercises", "read_numbers",
-           "read_number", "EXERCISES", "NOT_ATTEMPTED"]
+           "read_number", "EXERCISES", "NOT_ATTEMPTED", "CHECK_SECONDS", "CHECK_WALL_SECONDS", "MAX_MESSAGE_CHARS"]
 
 #: What a reader leaves in the answer cell before trying.
 NOT_ATTEMPTED = Ellipsis
+#: Seconds of work (processor time) a checker may spend on one answer before it is stopped with a verdict
+#: saying so. The slowest checkers take about 0.4 s on their worked solutions; a first import (sympy) or a
+#: compilation of the kernels while the checker runs starts the count again.
+CHECK_SECONDS = 2.0
+#: Seconds of wall time after which a checker is stopped even if it did little work (it waits, or the
+#: machine is busy with other work).
+CHECK_WALL_SECONDS = 5.0
+#: Longest message a verdict gives; a longer one (a checker quoting a huge answer) is cut in the middle.
+MAX_MESSAGE_CHARS = 800
+#: How often (s) a checker that is importing or compiling is looked at again.
+_RECHECK_SECONDS = 0.25
+#: Most items of a set whose every order is tried (3! = 6 checks); a larger set is tried in three orders.
+_ALL_ORDERS_UP_TO = 3
 
 
 @dataclass(frozen=True)
@@ -98,6 +131,10 @@ class Exercise:
     solution : callable
         ``solution() -> answer``: the worked solution, a function of the exercise's module whose code is
         what :func:`solution` shows the reader (so it computes the answer in the steps a reader would take).
+    ordered : bool or None
+        Whether the answer's items have an order. ``True``: a set (curly braces) is refused before the checker
+        sees it; ``False``: a set is as good as a list; ``None`` (default): a set is accepted only where the
+        checker gives the same verdict for its items in every order tried.
     """
 
     name: str
@@ -108,6 +145,7 @@ class Exercise:
     wrong_answers: tuple = field(repr=False)
     hint: str = ""
     solution: Callable | None = field(default=None, repr=False)
+    ordered: bool | None = None
 
 
 EXERCISES: dict[str, Exercise] = {}
@@ -151,8 +189,142 @@ def _in_words(message: str) -> str:
     return _VERDICT_WORD.sub("", str(message), count=1)
 
 
+class _CheckTimeout(BaseException):
+    """Raised inside a checker when its time is up (a BaseException: a checker's ``except Exception`` lets it by)."""
+
+
+def _one_time_work(frame) -> bool:
+    """True while the interrupted code imports a module or numba compiles (or loads) a kernel: work done once
+    per process, not the checker's own."""
+    numba_lock = sys.modules.get("numba.core.compiler_lock")
+    lock = getattr(numba_lock, "global_compiler_lock", None)
+    try:
+        if lock is not None and lock.is_locked():
+            return True
+    except Exception:  # pragma: no cover - another numba's lock
+        pass
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _can_bound() -> bool:
+    """The time bound works here: POSIX timers, the main thread, and no timer the caller has set already."""
+    if not hasattr(signal, "setitimer") or threading.current_thread() is not threading.main_thread():
+        return False
+    try:
+        return signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    except (OSError, ValueError):  # pragma: no cover
+        return False
+
+
+def _bounded(work):
+    """``work()``, stopped with :class:`_CheckTimeout` past :data:`CHECK_SECONDS` of processor time or
+    :data:`CHECK_WALL_SECONDS` of wall time (see the module's docstring); run as is where that cannot be done."""
+    if not _can_bound():
+        return work()
+    start = {"cpu": time.process_time(), "wall": time.monotonic()}
+
+    def ring(signum, frame):
+        if _one_time_work(frame):                          # an import or a compilation: not the checker's time
+            start["cpu"], start["wall"] = time.process_time(), time.monotonic()
+            signal.setitimer(signal.ITIMER_REAL, _RECHECK_SECONDS)
+            return
+        cpu = time.process_time() - start["cpu"]
+        wall = time.monotonic() - start["wall"]
+        if cpu >= CHECK_SECONDS or wall >= CHECK_WALL_SECONDS:
+            raise _CheckTimeout
+        # the machine is busy (little work done in the time): look again when the budget could be spent
+        signal.setitimer(signal.ITIMER_REAL, max(min(CHECK_SECONDS - cpu, CHECK_WALL_SECONDS - wall), 0.05))
+
+    previous = signal.signal(signal.SIGALRM, ring)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, CHECK_SECONDS)
+        try:
+            return work()
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+    finally:
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _capped(message: str) -> str:
+    """``message`` cut in the middle to :data:`MAX_MESSAGE_CHARS` characters (the checker's words around a long
+    quote are kept)."""
+    if len(message) <= MAX_MESSAGE_CHARS:
+        return message
+    room = MAX_MESSAGE_CHARS - 50                       # 50: the note, " [... 1,234,567 characters left out ...] "
+    head, tail = room * 2 // 3, room - room * 2 // 3
+    note = f" [... {len(message) - head - tail:,} characters left out ...] "
+    return message[:head].rstrip() + note + message[-tail:].lstrip()
+
+
+#: Said of a set given where the order of the items matters.
+_NO_ORDER = ("curly braces make a set, and a set has no order, so it cannot say which item is which: write the "
+             "items in round or square brackets, in the order the task gives them, e.g. (a, b)")
+
+
+def _unordered(answer) -> bool:
+    """True for a set (``{a, b}``, ``frozenset``, a dict's keys): a collection without an order."""
+    return isinstance(answer, collections.abc.Set)
+
+
+def _orders(items: list):
+    """The orders a set's items are tried in: every one for a small set, else three."""
+    if len(items) <= _ALL_ORDERS_UP_TO:
+        return [list(p) for p in itertools.permutations(items)]
+    return [items, items[::-1], items[1:] + items[:1]]
+
+
+def _judge(exercise: Exercise, answer):
+    """``(correct, message, read)`` of the checker on ``answer``: ``read`` is False when the checker could not
+    read it (it raised)."""
+    try:
+        result = exercise.checker(answer)
+    except _CheckTimeout:
+        raise
+    except Exception as exc:  # a reader's answer may be anything: say what could not be read, in words
+        hint = f" Hint: {exercise.hint}" if exercise.hint else ""
+        try:
+            said = _in_words(str(exc))
+        except Exception:
+            said = ""
+        said = said or "it is not in the form the exercise asks for"
+        return False, f"your answer could not be read: {said.rstrip('.')}.{hint}", False
+    if (not isinstance(result, tuple) or len(result) != 2 or not isinstance(result[0], (bool, np.bool_))
+            or not isinstance(result[1], str)):  # a checker's slip: no verdict to trust
+        return False, ("this answer could not be checked (the checker gave no verdict): please report it, with "
+                       f"the answer you gave, to your instructor"), False
+    return bool(result[0]), result[1], True
+
+
+def _verdict_of(exercise: Exercise, answer):
+    """``(correct, message)`` for ``answer``: the checker's verdict, with a set judged in every order tried."""
+    hint = f" Hint: {exercise.hint}" if exercise.hint else ""
+    if _unordered(answer) and exercise.ordered:
+        return False, f"{_NO_ORDER}.{hint}"
+    correct, message, read = _judge(exercise, answer)
+    if not _unordered(answer) or exercise.ordered is False:
+        return correct, message
+    items = list(answer)
+    if len(items) < 2:
+        return correct, message
+    verdicts = [_judge(exercise, order)[0] for order in _orders(items)]
+    if correct and all(verdicts):                  # the order does not matter here (letters, eigenvalues)
+        return correct, message
+    if correct or not read or any(verdicts):       # right in one order only, or unreadable as a set
+        return False, f"{_NO_ORDER}.{hint}"
+    return correct, message
+
+
 def check(name: str, answer) -> Verdict:
-    """Check ``answer`` to the exercise ``name``; never raises for a wrong or unreadable answer."""
+    """Check ``answer`` to the exercise ``name``; never raises for a wrong or unreadable answer.
+
+    The checker's time is bounded (:data:`CHECK_SECONDS`), its message capped (:data:`MAX_MESSAGE_CHARS`),
+    and a set is refused where the order of its items matters (see the module's docstring).
+    """
     unknown = _unknown(name)
     if unknown is not None:
         return unknown
@@ -160,12 +332,13 @@ def check(name: str, answer) -> Verdict:
     if answer is NOT_ATTEMPTED:
         return Verdict(name, None, f"replace the ... with your answer. Task: {exercise.prompt}")
     try:
-        correct, message = exercise.checker(answer)
-    except Exception as exc:  # a reader's answer may be anything: say what could not be read, in words
+        correct, message = _bounded(lambda: _verdict_of(exercise, answer))
+    except _CheckTimeout:
         hint = f" Hint: {exercise.hint}" if exercise.hint else ""
-        said = _in_words(str(exc)) or "it is not in the form the exercise asks for"
-        return Verdict(name, False, f"your answer could not be read: {said.rstrip('.')}.{hint}")
-    return Verdict(name, bool(correct), _in_words(message))
+        return Verdict(name, False, f"checking this answer took longer than {CHECK_SECONDS:g} s, so it was "
+                                    "stopped: an answer in the form the task asks for is checked at once. "
+                                    f"Is it much longer or larger than the task needs?{hint}")
+    return Verdict(name, correct, _capped(_in_words(message)))
 
 
 @dataclass(frozen=True)
@@ -208,29 +381,74 @@ def solution(name: str) -> Solution:
     return Solution(name, code, answer, check(name, answer))
 
 
+class _NotNumbers(ValueError):
+    """What :func:`_floats` could not read, and why: ``reason`` is ``'text'``, ``'set'``, ``'complex'`` or
+    ``'numbers'``."""
+
+    def __init__(self, reason: str):
+        self.reason = reason
+        super().__init__(reason)
+
+
 def _floats(answer) -> np.ndarray:
-    """``answer`` as a float array; ValueError for text (also inside arrays or lists), bytes, or a number that
-    does not fit a float (``10**400``)."""
-    if isinstance(answer, (str, bytes, dict)) or answer is None:
-        raise ValueError("not numbers")
+    """``answer`` as a float array; :class:`_NotNumbers` (a ValueError) for text (also inside arrays or lists),
+    bytes, a set (it has no order, also inside a list), complex numbers, or a number that does not fit a float
+    (``10**400``), and for anything whose conversion raises."""
+    if isinstance(answer, (str, bytes, bytearray, memoryview, dict)) or answer is None:
+        raise _NotNumbers("numbers" if isinstance(answer, dict) or answer is None else "text")
+    if _unordered(answer):
+        raise _NotNumbers("set")
     try:
         raw = np.asarray(answer)
-        if raw.dtype.kind in "SUaVMm" or (raw.dtype.kind == "O" and any(
-                isinstance(item, (str, bytes, dict)) for item in raw.ravel().tolist())):
-            raise ValueError("text, not numbers")
+    except Exception:  # ragged nesting, a set inside a list, an __array__ that raises
+        raise _NotNumbers("set" if _holds_a_set(answer) else "numbers") from None
+    if raw.dtype.kind in "SUaVMm":
+        raise _NotNumbers("text" if raw.dtype.kind in "SUa" else "numbers")
+    if raw.dtype.kind == "c":
+        raise _NotNumbers("complex")
+    if raw.dtype.kind == "O":
+        items = raw.ravel().tolist()
+        if any(isinstance(item, (str, bytes)) for item in items):
+            raise _NotNumbers("text")
+        if any(_unordered(item) for item in items):
+            raise _NotNumbers("set")
+        if any(isinstance(item, (complex, np.complexfloating)) for item in items):
+            raise _NotNumbers("complex")
+    try:
         return raw.astype(float)
-    except (TypeError, ValueError, OverflowError):
-        raise ValueError("not numbers") from None
+    except Exception:
+        raise _NotNumbers("numbers") from None
+
+
+def _holds_a_set(answer) -> bool:
+    """True when ``answer`` is a list or tuple with a set among its items (at any depth)."""
+    if _unordered(answer):
+        return True
+    if isinstance(answer, (list, tuple)):
+        return any(_holds_a_set(item) for item in answer)
+    return False
+
+
+def _unreadable(exc: _NotNumbers, answer) -> str:
+    """Why ``answer`` could not be read as numbers, in words."""
+    if exc.reason == "set":
+        return _NO_ORDER
+    if exc.reason == "complex":
+        return f"the answer holds complex numbers, where real ones are meant: {short_repr(answer)}"
+    return f"could not read {short_repr(answer)}"
 
 
 def read_numbers(answer, shape, what: str) -> np.ndarray:
     """A reader's ``answer`` as a finite float array of ``shape``; a ValueError saying what was expected otherwise.
 
-    The checkers use it to read an answer; :func:`check` turns the ValueError into a verdict in words.
+    The checkers use it to read an answer; :func:`check` turns the ValueError into a verdict in words. A set
+    (no order) is refused with words saying so.
     """
     try:
         arr = _floats(answer)
-    except ValueError:
+    except _NotNumbers as exc:
+        if exc.reason in ("set", "complex"):
+            raise ValueError(f"expected {what}: {_unreadable(exc, answer)}") from None
         raise ValueError(f"expected {what}, got {short_repr(answer)}") from None
     if len(shape) == 1 and arr.shape in ((shape[0], 1), (1, shape[0])):
         arr = arr.ravel()  # a column (or a one-row matrix) where a vector is meant is the same answer
@@ -263,17 +481,17 @@ def answer_number(answer, what: str, *, parse_text: bool = False):
         return None, f"the answer is None: give {what} as a number (a function that forgot to return?)"
     if isinstance(answer, (bool, np.bool_)):
         return None, f"give {what} as a number, not True/False"
-    if isinstance(answer, (str, bytes)):
+    if isinstance(answer, (str, bytes, bytearray)):
         try:
-            if not parse_text:
+            if not parse_text or not isinstance(answer, str):   # bytes are no number, nor a sign
                 raise ValueError
             answer = float(answer)
-        except ValueError:
-            return None, f"give {what} as a number (e.g. 1.5), not the text {answer!r}"
+        except (ValueError, OverflowError):
+            return None, f"give {what} as a number (e.g. 1.5), not the text {short_repr(answer)}"
     try:
         value = _floats(answer)
-    except ValueError:
-        return None, f"give {what} as one number; could not read {short_repr(answer)}"
+    except _NotNumbers as exc:
+        return None, f"give {what} as one number; {_unreadable(exc, answer)}"
     if value.size != 1:
         return None, f"give {what} as ONE number; you gave {value.size} values"
     value = float(value.reshape(()))
@@ -286,14 +504,14 @@ def answer_vector(answer, n: int, what: str, names: str = "theta_x1, theta_x2, t
     """``(array, None)`` for an answer that is ``n`` finite real numbers, else ``(None, message)`` in words."""
     if answer is None:
         return None, f"the answer is None: give {what} as {n} numbers (a function that forgot to return?)"
-    if isinstance(answer, (str, bytes, dict)):
+    if isinstance(answer, (str, bytes, bytearray, dict)):
         example = ", ".join(f"{(-1) ** i * 0.1 * (i + 1):.1f}" for i in range(n))
         kind = "a dict" if isinstance(answer, dict) else "text"
         return None, f"give {what} as {n} numbers, e.g. [{example}], not {kind}"
     try:
         value = _floats(answer).ravel()
-    except ValueError:
-        return None, f"give {what} as {n} numbers; could not read {short_repr(answer)}"
+    except _NotNumbers as exc:
+        return None, f"give {what} as {n} numbers; {_unreadable(exc, answer)}"
     if value.size != n:
         return None, f"give {what} as {n} numbers ({names}); you gave {value.size}"
     if not np.all(np.isfinite(value)):

@@ -23,7 +23,9 @@ sweep being ONE call of :func:`~mrac_lesson.simulate_batch`:
 Every size a caller can pass is bounded and refused up front, naming the
 parameter (:data:`MAX_AXIS_POINTS` values per grid axis, :data:`MAX_GRID_RUNS`
 runs per grid, :data:`MAX_MONTE_CARLO_RUNS` random runs,
-:data:`MAX_FULL_RERUNS` full re-simulations).
+:data:`MAX_FULL_RERUNS` full re-simulations of at most
+:data:`~mrac_lesson.spec.MAX_STEPS` steps in all); every sweep is also
+bounded by :func:`~mrac_lesson.simulate_batch` itself.
 
 Why the maps have stripes (derived in ``10_admissible_set``): with
 ``phi = b_p theta_tilde`` the error model reads ``e_dot = A_m e + b0 phi^T omega``,
@@ -43,9 +45,10 @@ import numpy as np
 from ..core.batch import BatchResult, simulate_batch
 from ..core.closed_loop import ClosedLoop
 from ..core.errors import MRACInputError
-from ..core.spec import LoopSpec, spec_from
+from ..core.spec import MAX_STEPS, LoopSpec, spec_from
 from ..core.systems import SignDefiniteSet
-from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
+from ..core.validation import (as_finite_scalar, as_finite_vector, as_positive_scalar, as_real_array,
+                               is_whole_number, short_repr)
 
 __all__ = ["GainGrid", "gain_grid", "log_grid", "along_diagonals", "plot_map", "MAPS", "sample_runs", "MonteCarlo", "monte_carlo",
            "lyapunov_values", "worst_case", "lyapunov_ratios", "grid_viewer", "MAX_AXIS_POINTS", "MAX_GRID_RUNS",
@@ -68,11 +71,46 @@ MAX_GRID_RUNS = 20_000
 MAX_MONTE_CARLO_RUNS = 100_000
 #: Most random numbers :func:`sample_runs` draws in one call (runs times the per-run settings of order ``n``).
 MAX_SAMPLE_VALUES = 20_000_000
-#: Most runs :func:`lyapunov_ratios` re-simulates in full (each a separate simulation).
+#: Most runs :func:`lyapunov_ratios` re-simulates in full (each a separate simulation); together they take at most
+#: :data:`~mrac_lesson.spec.MAX_STEPS` steps, as one long run would (2000 runs of the lesson's example).
 MAX_FULL_RERUNS = 2000
 
 #: Further maps of a :class:`GainGrid` (no colour-bar label of their own).
 _OTHER_MAPS = ("status", "diverged", "success", "gain_product")
+
+
+def _count(value) -> str:
+    """A count for a message: ``1,234``, or its size when it is too long to print (``10**5000``)."""
+    return f"{int(value):,}" if abs(int(value)) < 10 ** 30 else short_repr(int(value))
+
+
+def _as_array(value, parameter: str, expected: str) -> np.ndarray:
+    """``np.asarray(value)``, with whatever the conversion raises turned into an error naming ``parameter``."""
+    try:
+        return np.asarray(value)
+    except Exception:
+        raise MRACInputError(parameter, f"must be {expected}, got {short_repr(value)}") from None
+
+
+def _boolean_map(value, parameter: str, shape: tuple, expected: str) -> np.ndarray:
+    """A boolean array of ``shape`` (True/False values, not numbers read as truth values)."""
+    arr = _as_array(value, parameter, expected)
+    if arr.shape != shape or arr.dtype != bool:
+        raise MRACInputError(parameter, f"must be {expected} (True/False of shape {shape}), got {short_repr(value)}")
+    return arr
+
+
+def _sweep(sweep, parameter: str = "sweep") -> BatchResult:
+    if not isinstance(sweep, BatchResult):
+        raise MRACInputError(parameter, f"must be the result of ml.simulate_batch(...) (a monte_carlo's .sweep), "
+                                        f"got {short_repr(sweep)}")
+    return sweep
+
+
+def _grid(grid, parameter: str = "grid") -> "GainGrid":
+    if not isinstance(grid, GainGrid):
+        raise MRACInputError(parameter, f"must be the result of gain_grid(...), got {short_repr(grid)}")
+    return grid
 
 
 # -- grids over (b_p, Gamma scale) ------------------------------------------------------------------------------
@@ -103,10 +141,10 @@ def log_grid(lo: float, hi: float, ratio: float | None = None, points: int | Non
     if (ratio is None) == (points is None):
         raise MRACInputError(parameter, "give either ratio= or points=")
     if points is not None:
-        if not isinstance(points, (int, np.integer)) or isinstance(points, bool) or points < 2:
+        if not is_whole_number(points) or points < 2:
             raise MRACInputError("points", f"must be an integer >= 2, got {short_repr(points)}")
         if points > MAX_AXIS_POINTS:
-            raise MRACInputError("points", f"asks for {int(points):,} values; a grid axis holds at most "
+            raise MRACInputError("points", f"asks for {_count(points)} values; a grid axis holds at most "
                                            f"{MAX_AXIS_POINTS:,}")
         return np.geomspace(lo, hi, int(points))
     ratio = as_positive_scalar(ratio, "ratio")
@@ -189,14 +227,18 @@ class GainGrid:
                 raise MRACInputError("values", f"unknown map {values!r}; the maps are "
                                                f"{', '.join(tuple(MAPS) + _OTHER_MAPS)}")
             return getattr(self, values)
-        values = np.asarray(values)
+        values = _as_array(values, "values", "one value per run, or the name of a map")
         if values.shape[:1] != (self.sweep.runs,):
             raise MRACInputError("values", f"needs one value per run ({self.sweep.runs}), got shape {values.shape}")
         return values.reshape(self.shape + values.shape[1:])
 
     def index(self, i: int, j: int) -> int:
         """The run of row ``i`` (``b_p[i]``) and column ``j`` (``gamma_scale[j]``) in :attr:`sweep`."""
-        return int(np.ravel_multi_index((i, j), self.shape))
+        for name, k, size, what in (("i", i, self.shape[0], "row"), ("j", j, self.shape[1], "column")):
+            if not is_whole_number(k) or not 0 <= k < size:
+                raise MRACInputError(name, f"must be a whole number in 0..{size - 1} (a {what} of the grid), got "
+                                           f"{short_repr(k)}")
+        return int(np.ravel_multi_index((int(i), int(j)), self.shape))
 
     def spec_at(self, i: int, j: int) -> LoopSpec:
         """Full settings of the run at ``(b_p[i], gamma_scale[j])``, to rerun it with :func:`~mrac_lesson.simulate`."""
@@ -208,9 +250,7 @@ class GainGrid:
         For example ``grid.rerun(~grid.diverged, t_final=60)``: the same ``b_p``, ``g`` and sign, a longer horizon.
         The runs come in row-major order of the selected points.
         """
-        where = np.asarray(where)
-        if where.shape != self.shape or where.dtype != bool:
-            raise MRACInputError("where", f"must be a boolean map of shape {self.shape}, got {short_repr(where)}")
+        where = _boolean_map(where, "where", self.shape, "a boolean map")
         if not where.any():
             raise MRACInputError("where", "selects no grid point")
         rows, cols = np.nonzero(where)
@@ -308,6 +348,16 @@ def gain_grid(b_p, gamma_scale, *, sign_b="right", spec: LoopSpec | None = None,
     return GainGrid(b_p, gamma_scale, Gamma_0, signs, sweep)
 
 
+def _rows(grid: "GainGrid", rows) -> np.ndarray:
+    """The rows of ``grid`` to draw: all (``None``) or a boolean array selecting some."""
+    if rows is None:
+        return np.ones(grid.shape[0], bool)
+    rows = _boolean_map(rows, "rows", (grid.shape[0],), f"a boolean array selecting some of the {grid.shape[0]} rows")
+    if not rows.any():
+        raise MRACInputError("rows", f"must select some of the {grid.shape[0]} rows, got none")
+    return rows
+
+
 def along_diagonals(values):
     """The cells of a map paired along its anti-diagonals: ``(m[i+1, j], m[i, j+1])`` for every ``i, j``.
 
@@ -319,7 +369,7 @@ def along_diagonals(values):
     (ndarray, ndarray)
         Both of shape ``(n_b - 1, n_g - 1)``.
     """
-    m = np.asarray(values)
+    m = _as_array(values, "values", "a map (a 2-D array)")
     if m.ndim != 2 or min(m.shape) < 2:
         raise MRACInputError("values", f"must be a map with at least 2 rows and 2 columns, got shape {m.shape}")
     return m[1:, :-1], m[:-1, 1:]
@@ -369,13 +419,12 @@ def plot_map(ax, grid: GainGrid, values, *, label: str | None = None, log: bool 
     from matplotlib.patches import Rectangle
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
+    grid = _grid(grid)
     name = values if isinstance(values, str) else None
-    data = np.asarray(grid.map(values), dtype=float)
+    data = as_real_array(grid.map(values), "values", "a map of numbers")
     if data.shape != grid.shape:
         raise MRACInputError("values", f"a map of shape {grid.shape} is needed, got {data.shape}")
-    rows = np.ones(grid.shape[0], bool) if rows is None else np.asarray(rows, bool)
-    if rows.shape != (grid.shape[0],) or not rows.any():
-        raise MRACInputError("rows", f"must select some of the {grid.shape[0]} rows (a boolean array)")
+    rows = _rows(grid, rows)
     b_abs = np.abs(grid.b_p[rows])
     order = np.argsort(b_abs)
     b_abs, data = b_abs[order], data[rows][order]
@@ -449,15 +498,21 @@ def sample_runs(runs: int, *, seed: int, b_set=(0.2, 5.0), both_signs: bool = Tr
     dict
         Columns ``a_p, b_p, sign_b, x0, xm0, theta0`` of ``runs`` rows each.
     """
-    if not isinstance(runs, (int, np.integer)) or isinstance(runs, bool) or runs < 1:
+    if not is_whole_number(runs) or runs < 1:
         raise MRACInputError("runs", f"must be a positive integer, got {short_repr(runs)}")
     if runs > MAX_MONTE_CARLO_RUNS:
-        raise MRACInputError("runs", f"asks for {int(runs):,} runs; a Monte Carlo runs at most "
+        raise MRACInputError("runs", f"asks for {_count(runs)} runs; a Monte Carlo runs at most "
                                      f"{MAX_MONTE_CARLO_RUNS:,} (split it into several seeds)")
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
-        raise MRACInputError("seed", f"must be an integer (the same seed gives the same runs), got {short_repr(seed)}")
-    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
+    if not is_whole_number(seed) or seed < 0:
+        raise MRACInputError("seed", f"must be a whole number >= 0 (the same seed gives the same runs), got "
+                                     f"{short_repr(seed)}")
+    if not is_whole_number(n) or n < 1:
         raise MRACInputError("n", f"must be a positive integer, got {short_repr(n)}")
+    if n > MAX_SAMPLE_VALUES:
+        raise MRACInputError("n", f"asks for plants of order {_count(n)}; at most {MAX_SAMPLE_VALUES:,} numbers are "
+                                  "drawn in one call")
+    if not isinstance(both_signs, (bool, np.bool_)):
+        raise MRACInputError("both_signs", f"must be True or False, got {short_repr(both_signs)}")
     values = int(runs) * (4 * int(n) + 2)                # a_p, x0, xm0 (n each), theta0 (n + 1), b_p, sign_b
     if values > MAX_SAMPLE_VALUES:
         raise MRACInputError("n", f"{int(runs):,} runs of order {int(n):,} would draw {values:,} numbers; at most "
@@ -503,8 +558,9 @@ def lyapunov_values(sweep: BatchResult, z) -> np.ndarray:
     z : (N, 3n + 1) ndarray
         One augmented state ``[x, x_m, theta_hat]`` per run (extra trailing components are ignored).
     """
+    sweep = _sweep(sweep)
     n, runs = sweep.n, sweep.runs
-    z = np.asarray(z, dtype=float)
+    z = as_real_array(z, "z", "augmented states, one row per run")
     if z.ndim != 2 or z.shape[0] != runs or z.shape[1] < 3 * n + 1:
         raise MRACInputError("z", f"needs one augmented state (>= {3 * n + 1} values) per run ({runs}), "
                                   f"got shape {z.shape}")
@@ -589,8 +645,9 @@ def worst_case(sweep: BatchResult, by: str = "final_error_norm") -> int:
     by : {'final_error_norm', 'peak_e', 'peak_u', 't_settle'}
         What "worst" means (``t_settle``: the latest settling; a run that never settled counts as worst).
     """
+    sweep = _sweep(sweep)
     allowed = ("final_error_norm", "peak_e", "peak_u", "t_settle")
-    if by not in allowed:
+    if not isinstance(by, str) or by not in allowed:
         raise MRACInputError("by", f"must be one of {', '.join(allowed)}, got {short_repr(by)}")
     values = np.asarray(getattr(sweep, by), dtype=float)
     if by == "t_settle":
@@ -608,7 +665,10 @@ def lyapunov_ratios(sweep: BatchResult, indices, *, every: int = 10):
     ----------
     sweep : BatchResult
     indices : sequence of int
-        At most :data:`MAX_FULL_RERUNS` run numbers (each is simulated in full).
+        At most :data:`MAX_FULL_RERUNS` run numbers (each is simulated in full; together at most
+        :data:`~mrac_lesson.spec.MAX_STEPS` steps). A run that starts with ``V(0) = 0`` (at a tuned
+        equilibrium: ``e(0) = 0`` and ``theta_hat(0) = theta*``) has no ratio: it is refused, by its number,
+        before anything runs (with the right sign its ``V`` stays 0; plot ``V(t)`` itself).
     every : int
         Keep every ``every``-th sample (the curves are for a figure).
 
@@ -620,24 +680,38 @@ def lyapunov_ratios(sweep: BatchResult, indices, *, every: int = 10):
     """
     from ..core.simulation import simulate
 
-    try:
-        chosen = np.atleast_1d(np.asarray(indices, dtype=np.int64))
-    except (TypeError, ValueError, OverflowError):
-        raise MRACInputError("indices", f"must be run numbers, got {short_repr(indices)}") from None
+    sweep = _sweep(sweep)
+    chosen = as_real_array(indices, "indices", "run numbers")
+    chosen = chosen.reshape(-1) if chosen.ndim == 0 else chosen
     if chosen.ndim != 1:
         raise MRACInputError("indices", f"must be a flat list of run numbers, got shape {chosen.shape}")
     if chosen.size > MAX_FULL_RERUNS:
         raise MRACInputError("indices", f"names {chosen.size:,} runs; at most {MAX_FULL_RERUNS:,} are "
                                         "re-simulated in full in one call")
+    if not chosen.size or not np.all(np.isfinite(chosen)) or np.any(chosen != np.round(chosen)):
+        raise MRACInputError("indices", f"must be run numbers (whole numbers in 0..{sweep.runs - 1}), got "
+                                        f"{short_repr(indices)}")
+    if chosen.min() < 0 or chosen.max() >= sweep.runs:
+        raise MRACInputError("indices", f"must be run numbers in 0..{sweep.runs - 1}, got {short_repr(indices)}")
     indices = [int(j) for j in chosen]
-    if not indices or min(indices) < 0 or max(indices) >= sweep.runs:
-        raise MRACInputError("indices", f"must be run numbers in 0..{sweep.runs - 1}")
-    if not isinstance(every, (int, np.integer)) or every < 1:
+    if not is_whole_number(every) or every < 1:
         raise MRACInputError("every", f"must be a positive integer, got {short_repr(every)}")
+    total = len(indices) * sweep.spec.steps
+    if total > MAX_STEPS:
+        raise MRACInputError("indices", f"{len(indices):,} full runs of {sweep.spec.steps:,} steps would take "
+                                        f"{total:,} steps, more than {MAX_STEPS:,}: re-simulate fewer runs")
+    V0 = lyapunov_values(sweep, sweep.z0)
+    for j in indices:
+        if not V0[j] > 0.0:
+            raise MRACInputError("indices", f"run {j} starts with V(0) = 0 (e(0) = 0 and theta_hat(0) = theta*, a "
+                                            "tuned equilibrium), so V(t)/V(0) is undefined: leave it out, or plot "
+                                            f"its V(t) itself (ml.simulate(sweep.spec_of({j})).V)")
     t = sweep.spec.time_grid()[::every]
     ratios = np.full((len(indices), t.size), np.nan)
     for row, j in enumerate(indices):
         res = simulate(sweep.spec_of(j))
+        if not res.V[0] > 0.0:  # the sweep's V(0) was positive; the run's own is the same number
+            raise MRACInputError("indices", f"run {j} starts with V(0) = {res.V[0]:g}: V(t)/V(0) is undefined")
         kept = res.V[::every] / res.V[0]
         ratios[row, :kept.size] = kept
     return t, ratios
@@ -656,7 +730,8 @@ def grid_viewer(grid: GainGrid, values: str = "final_error_norm", *, rows=None, 
     from ..widgets import plotting
     from ..widgets.sliders import FigureSliders
 
-    rows = np.ones(grid.shape[0], bool) if rows is None else np.asarray(rows, bool)
+    grid = _grid(grid)
+    rows = _rows(grid, rows)
     row_index = np.flatnonzero(rows)
     b_options = [(f"{grid.b_p[i]:.3g}", int(i)) for i in row_index[np.argsort(np.abs(grid.b_p[row_index]))]]
     g_options = [(f"{g:.3g}", int(j)) for j, g in enumerate(grid.gamma_scale)]

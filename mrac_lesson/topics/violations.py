@@ -37,14 +37,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.batch import simulate_batch
+from ..core.batch import BatchResult, simulate_batch
 from ..core.closed_loop import ClosedLoop
 from ..core.dynamics import closed_loop_rhs
 from ..core.errors import MRACInputError
 from ..widgets.plotting import TIME_LABEL
-from ..core.simulation import STATUS_DIVERGED, STATUS_SUCCESS
+from ..core.simulation import STATUS_DIVERGED, STATUS_SUCCESS, SimulationResult
 from ..core.spec import LoopSpec, spec_from
-from ..core.validation import as_finite_vector, as_positive_scalar, short_repr
+from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, is_whole_number, short_repr
 
 __all__ = ["tuned_start", "set_point", "jacobian", "linear_modes", "linear_growth_rate", "input_to_sigma", "LagStabilityMap", "lag_stability_map",
            "gain_boundary", "saturated", "plot_stability_map", "plot_energy_budget", "plot_saturation", "DEPARTURE_TOLERANCE",
@@ -129,11 +129,14 @@ def jacobian(loop: ClosedLoop, z, r: float, d: float = 0.0, step: float = 1e-6) 
     step : float
         Difference step.
     """
+    if not isinstance(loop, ClosedLoop):
+        raise MRACInputError("loop", f"must be a ClosedLoop (ml.ClosedLoop(spec)), got {short_repr(loop)}")
     z = as_finite_vector(z, "z")
     m = z.size
     expected = 3 * loop.order + (2 if loop.spec.tau_a is not None else 1)
     if m != expected:
         raise MRACInputError("z", f"must have {expected} entries for this loop, got {m}")
+    r, d = as_finite_scalar(r, "r"), as_finite_scalar(d, "d")
     step = as_positive_scalar(step, "step")
     J = np.empty((m, m))
     plus, minus = np.empty(m), np.empty(m)
@@ -181,7 +184,7 @@ def input_to_sigma(spec: LoopSpec | None = None, w=None, **changes) -> np.ndarra
     """
     spec = _spec(spec, changes)
     loop = ClosedLoop(spec)
-    w = as_finite_vector(np.atleast_1d(w if w is not None else np.logspace(-2, 3, 500)), "w")
+    w = as_finite_vector(w if w is not None else np.logspace(-2, 3, 500), "w")
     if w.size > MAX_FREQUENCY_POINTS:
         raise MRACInputError("w", f"holds {w.size:,} frequencies; at most {MAX_FREQUENCY_POINTS:,} are evaluated "
                                   "in one call")
@@ -394,8 +397,23 @@ def gain_boundary(tau_a: float, spec: LoopSpec | None = None, *, lo: float = 1e-
     return float(np.sqrt(lo * hi))
 
 
+def _run(result, parameter: str = "result") -> SimulationResult:
+    """``result`` if it is one run's trajectory (a :class:`~mrac_lesson.SimulationResult`), else a named error."""
+    if isinstance(result, SimulationResult):
+        return result
+    if isinstance(result, BatchResult):
+        raise MRACInputError(parameter, "needs one run's trajectory (ml.simulate(...)); a sweep keeps only "
+                                        "summaries: rerun one of its runs with ml.simulate(sweep.spec_of(j))")
+    raise MRACInputError(parameter, f"must be the result of ml.simulate(...), got {short_repr(result)}")
+
+
 def saturated(result) -> np.ndarray:
-    """Samples where the actuator limit binds, ``|u| > u_max`` (all False without a limit)."""
+    """Samples where the actuator limit binds, ``|u| > u_max`` (all False without a limit).
+
+    ``result`` is one run (:func:`~mrac_lesson.simulate`); anything else, a sweep included, is an
+    :class:`~mrac_lesson.MRACInputError` naming ``'result'``.
+    """
+    result = _run(result)
     u_max = result.spec.u_max
     if u_max is None:
         return np.zeros(result.t.size, dtype=bool)
@@ -412,6 +430,8 @@ def plot_stability_map(ax, smap: LagStabilityMap, legend="below"):
     from matplotlib import patheffects
     from matplotlib.colors import LogNorm
 
+    if not isinstance(smap, LagStabilityMap):
+        raise MRACInputError("smap", f"must be the result of lag_stability_map(...), got {short_repr(smap)}")
     g, tau = smap.gamma_scale, smap.tau_a
     shown = np.clip(smap.departure, 1e-4, None)
     mesh = ax.pcolormesh(g, tau, shown, norm=LogNorm(vmin=1e-4, vmax=max(10.0, shown.max())), shading="nearest",
@@ -456,7 +476,11 @@ def plot_energy_budget(ax, result, every: int = 1, legend="best"):
     """``V_dot`` with its parts: the dissipation ``-1/2 e^T Q e`` and the violation's extra term
     ``b_p sigma_e (u_p - u)`` (and the wrong-sign mixed term if it is not zero). Returns the lines.
     """
-    s = slice(None, None, max(int(every), 1))
+    result = _run(result)
+    if not is_whole_number(every) or every < 1:
+        raise MRACInputError("every", f"must be a positive whole number (keep every every-th sample), got "
+                                      f"{short_repr(every)}")
+    s = slice(None, None, int(every))
     t = result.t[s]
     lines = ax.plot(t, result.extra_term[s], color="C3", lw=1.4, label=r"extra term $b_p\sigma_e(u_p-u)$")
     lines += ax.plot(t, result.dissipation[s], color="C0", lw=1.2, label=r"$-\frac{1}{2}e^TQe$")
@@ -477,6 +501,7 @@ def plot_saturation(ax, result, legend="best"):
     """The controller's command ``u`` against what the plant receives ``u_p``, the saturated stretches shaded.
     Returns ``(u_line, u_p_line)``.
     """
+    result = _run(result)
     (u_line,) = ax.plot(result.t, result.u, color="C2", lw=1.2, label=r"command $u=\hat\theta^T\omega$")
     (up_line,) = ax.plot(result.t, result.u_p, color="k", lw=1.6, label=r"received $u_p$")
     mask = saturated(result)
