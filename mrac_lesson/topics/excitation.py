@@ -39,7 +39,7 @@ from ..core.errors import MRACInputError
 from ..core.references import MultiSine
 from ..core.spec import LoopSpec, spec_from
 from ..core.systems import input_vector
-from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, short_repr
+from ..core.validation import as_finite_scalar, as_finite_vector, as_positive_scalar, is_whole_number, short_repr
 
 __all__ = ["StepFit", "step_fit", "steady_regressor", "Excitation", "excitation", "pinned_count", "excitation_gramian",
            "frequencies_needed", "sum_of_sines", "parameter_error_norm", "excitation_sliders", "MAX_FREQUENCIES"]
@@ -233,14 +233,14 @@ def pinned_count(q: int, n_params: int, *, constant: bool = False) -> int:
     computes the rank for actual ones).
     """
     for name, value in (("q", q), ("n_params", n_params)):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 0:
+        if not is_whole_number(value) or value < 0:
             raise MRACInputError(name, f"must be a non-negative integer, got {short_repr(value)}")
     return int(min(2 * q + (1 if constant else 0), n_params))
 
 
 def frequencies_needed(n_params: int, *, constant: bool = False) -> int:
     """Fewest distinct frequencies that pin all ``n_params`` parameters: ``ceil((n_params - c) / 2)``."""
-    if not isinstance(n_params, (int, np.integer)) or isinstance(n_params, bool) or n_params < 1:
+    if not is_whole_number(n_params) or n_params < 1:
         raise MRACInputError("n_params", f"must be a positive integer, got {short_repr(n_params)}")
     return int(math.ceil(max(n_params - (1 if constant else 0), 0) / 2))
 
@@ -266,10 +266,10 @@ def sum_of_sines(q: int, base_frequency: float = 0.3, amplitude: float = 4.0, *,
     MultiSine
         A callable ``r(t)`` (vectorised) with ``frequencies`` and ``amplitudes``.
     """
-    if not isinstance(q, (int, np.integer)) or isinstance(q, bool) or q < 1:
+    if not is_whole_number(q) or q < 1:
         raise MRACInputError("q", f"must be a positive integer (number of frequencies), got {short_repr(q)}")
     if q > MAX_FREQUENCIES:
-        raise MRACInputError("q", f"asks for {int(q):,} frequencies; a command has at most {MAX_FREQUENCIES}")
+        raise MRACInputError("q", f"asks for {short_repr(q)} frequencies; a command has at most {MAX_FREQUENCIES}")
     f0 = as_positive_scalar(base_frequency, "base_frequency")
     amp = as_finite_scalar(amplitude, "amplitude")
     if amp == 0:

@@ -42,7 +42,7 @@ from ..core.errors import MRACInputError
 from ..core.simulation import SimulationResult, simulate
 from ..core.spec import LoopSpec, spec_from
 from ..core.systems import companion_matrix, input_vector
-from ..core.validation import MIN_GAIN, as_finite_vector, as_gain, as_positive_scalar, as_sign, short_repr
+from ..core.validation import MIN_GAIN, as_finite_vector, as_gain, as_positive_scalar, as_sign, is_whole_number, short_repr
 from ..core.values import ArrayValue
 
 __all__ = ["Monitor", "MonitorReport", "PolarityFlipResult", "simulate_polarity_flip", "SupervisedRun",
@@ -739,7 +739,7 @@ def bench_polarity_test(spec: LoopSpec | None = None, *, u_test: float = 0.1, du
     d = as_gain(displacement, "displacement")
     actuator = as_sign(actuator_sign, "actuator_sign")
     sensor = as_sign(sensor_sign, "sensor_sign")
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
+    if not is_whole_number(samples) or samples < 2:
         raise MRACInputError("samples", f"must be a whole number of at least 2, got {short_repr(samples)}")
     n = spec.order
     A_p = companion_matrix(spec.a_p, "a_p")
