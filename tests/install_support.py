@@ -2,19 +2,27 @@
 
 A wheel is built from a copy of the source tree as a clean clone has it (no
 caches, no ``build/``, no ``*.egg-info``), so that the build never writes into
-the working copy and a file the build forgets to take is missed here too. The
+the working copy and a file the build forgets to take is missed here too; the
+two tests share one build per test session (:func:`source_and_wheel`). The
 children run as the unprivileged user ``nobody`` (root ignores file
 permissions); when ``nobody`` cannot read the interpreter itself (a pyenv
 Python under ``/root``), the child keeps ``CAP_DAC_READ_SEARCH``: it can read
-every file but still write only where ``nobody`` may.
+every file but still write only where ``nobody`` may. The steps that take a
+while say so on the terminal as they start (:func:`say`), so that the test run
+is never silent for long.
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
+import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -29,6 +37,16 @@ SOURCE_DIRS = ("mrac_lesson", "notebooks")
 SOURCE_FILES = ("pyproject.toml", "setup.py", "README.md")
 _NOT_SOURCE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc", ".ipynb_checkpoints", ".*.tmp",
                                      "_notebooks")
+
+
+def say(config, what: str, message: str):
+    """One line on the terminal now, while the test runs (pytest shows a test's own output only after it)."""
+    reporter = config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is None:
+        return
+    capture = config.pluginmanager.get_plugin("capturemanager")
+    with capture.global_and_fixture_disabled() if capture is not None else contextlib.nullcontext():
+        reporter.write_line(f"    {what}: {message}")
 
 
 def fail_or_skip(reason: str, what: str = "install test"):
@@ -81,6 +99,56 @@ def build_wheel(src: Path, dist: Path, what: str = "install test") -> Path:
             return wheels[0]
         attempts.append(f"pip wheel {' '.join(extra)}: exit {proc.returncode}: {proc.stderr.strip()[-400:]}")
     fail_or_skip("cannot build a wheel of the package: " + " | ".join(attempts), what)
+
+
+_BUILT: dict = {}
+
+
+def source_and_wheel(config, what: str = "install test") -> tuple[Path, Path]:
+    """``(source copy, wheel)``: the tree a clean clone has, and the wheel built from it, once per test session.
+
+    Both install tests install this one wheel; the folder holding the two goes when the session ends.
+    """
+    if not _BUILT:
+        base = Path(tempfile.mkdtemp(prefix="mrac-wheel-", dir="/tmp" if os.path.isdir("/tmp") else None))
+        atexit.register(shutil.rmtree, base, True)
+        os.chmod(base, 0o755)
+        say(config, what, "building a wheel of the package from a copy of the source tree (pip wheel) ...")
+        start = time.perf_counter()
+        src = copy_source_tree(base / "src")
+        wheel = build_wheel(src, base / "dist", what)
+        say(config, what, f"wheel built in {time.perf_counter() - start:.0f} s: {wheel.name}")
+        _BUILT.update(src=src, wheel=wheel)
+    return _BUILT["src"], _BUILT["wheel"]
+
+
+def run_reading_lines(argv, on_line, timeout: float, **popen):
+    """Run ``argv`` with stderr joined to stdout, handing each line of its output to ``on_line`` as it comes.
+
+    Returns a :class:`subprocess.CompletedProcess` whose ``stdout`` is the whole output; the child is killed,
+    and :class:`subprocess.TimeoutExpired` raised, after ``timeout`` seconds.
+    """
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **popen)
+    killed = threading.Event()
+
+    def kill():
+        killed.set()
+        proc.kill()
+
+    timer = threading.Timer(timeout, kill)
+    timer.start()
+    lines = []
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            on_line(line.rstrip("\n"))
+        proc.wait()
+    finally:
+        timer.cancel()
+        proc.stdout.close()
+    if killed.is_set():
+        raise subprocess.TimeoutExpired(argv, timeout, output="".join(lines))
+    return subprocess.CompletedProcess(argv, proc.returncode, "".join(lines), "")
 
 
 def make_read_only(folder: Path):

@@ -1,6 +1,7 @@
 """A read-only install imports and simulates (numba's cache folder, :mod:`mrac_lesson.core.numba_cache`).
 
-The end-to-end test builds a wheel of the package, installs it non-editable
+The end-to-end test builds a wheel of the package (the one build it shares with the
+shared-install test, :func:`install_support.source_and_wheel`), installs it non-editable
 (``pip install --target``) into a scratch site-packages, makes the package
 folder read-only and runs ``import mrac_lesson; mrac_lesson.simulate()`` as
 the unprivileged user ``nobody`` with an unwritable ``HOME`` (root ignores
@@ -36,8 +37,8 @@ from pathlib import Path
 import pytest
 
 from conftest import LESSON_FINAL_ERROR_NORM
-from install_support import (as_nobody_prefix, build_wheel, copy_source_tree, make_read_only, require_root_and_setpriv,
-                             rmtree, unprivileged_ids)
+from install_support import (as_nobody_prefix, make_read_only, require_root_and_setpriv, rmtree, say,
+                             source_and_wheel, unprivileged_ids)
 from mrac_lesson import numba_cache
 
 WHAT = "read-only install test"
@@ -69,21 +70,20 @@ print("SECONDS", f"{time.perf_counter() - t0:.2f}")
 
 
 @pytest.fixture(scope="module")
-def ro_install():
+def ro_install(request):
     """A non-editable, read-only install plus a way to run Python in it as ``nobody``."""
     setpriv = require_root_and_setpriv(WHAT)
     uid, _gid = unprivileged_ids()
+    _src, wheel = source_and_wheel(request.config, WHAT)
 
     base = Path(tempfile.mkdtemp(prefix="mrac-ro-install-", dir="/tmp" if os.path.isdir("/tmp") else None))
     try:
         os.chmod(base, 0o755)
-        src = copy_source_tree(base / "src")
-        wheel = build_wheel(src, base / "dist", WHAT)
         site = base / "site-packages"
         subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--target",
                         str(site), str(wheel)], check=True, capture_output=True, text=True, timeout=300)
         pkg = site / "mrac_lesson"
-        assert (pkg / "dynamics.py").is_file()
+        assert (pkg / "core" / "dynamics.py").is_file(), f"the install lacks its modules: {sorted(pkg.iterdir())}"
         make_read_only(pkg)
 
         dirs = {}
@@ -100,8 +100,9 @@ def ro_install():
 
         as_nobody = as_nobody_prefix(setpriv, sys.executable, base_env, dirs["work"], ["-S"], WHAT)
 
-        def run(env_extra=None, timeout=600):
+        def run(env_extra=None, timeout=600, doing="importing and simulating"):
             env = dict(base_env, **(env_extra or {}))
+            say(request.config, WHAT, f"{doing} as 'nobody' in the read-only install ...")
             proc = subprocess.run(as_nobody + [sys.executable, "-S", "-c", CHILD], env=env, cwd=dirs["work"],
                                   capture_output=True, text=True, timeout=timeout)
             fields = dict(line.split(" ", 1) for line in proc.stdout.splitlines() if " " in line)
@@ -125,7 +126,7 @@ def _check_child(proc, fields, ro_install):
 def test_readonly_install_caches_in_per_user_temp_folder(ro_install):
     fallback = ro_install["dirs"]["tmp"] / f"mrac_lesson-numba-{ro_install['uid']}"
 
-    proc, fields = ro_install["run"]({"NUMBA_DEBUG_CACHE": "1"})
+    proc, fields = ro_install["run"]({"NUMBA_DEBUG_CACHE": "1"}, doing="compiling the kernels cold")
     _check_child(proc, fields, ro_install)
     assert "Warning" not in proc.stderr, proc.stderr
     assert fields["CACHE"] == "True"
@@ -138,7 +139,8 @@ def test_readonly_install_caches_in_per_user_temp_folder(ro_install):
 
     # A second process finds the kernels compiled by the first one, also when it imported numba
     # first (the folder then goes to numba.core.config.CACHE_DIR rather than to the environment).
-    proc, fields = ro_install["run"]({"NUMBA_DEBUG_CACHE": "1", "MRAC_TEST_NUMBA_FIRST": "1"})
+    proc, fields = ro_install["run"]({"NUMBA_DEBUG_CACHE": "1", "MRAC_TEST_NUMBA_FIRST": "1"},
+                                     doing="loading the kernels the first run compiled")
     _check_child(proc, fields, ro_install)
     assert "Warning" not in proc.stderr, proc.stderr
     assert fields["CACHE_DIR"] == str(fallback)
@@ -149,7 +151,8 @@ def test_readonly_install_caches_in_per_user_temp_folder(ro_install):
 def test_nothing_writable_runs_uncached_with_one_warning(ro_install):
     ro_cache = ro_install["dirs"]["ro-cache"]
     proc, fields = ro_install["run"]({"NUMBA_CACHE_DIR": str(ro_cache), "TMPDIR": str(ro_install["dirs"]["tmp-ro"]),
-                                      "MRAC_TEST_TEMPDIR": str(ro_install["dirs"]["tmp-ro"])})
+                                      "MRAC_TEST_TEMPDIR": str(ro_install["dirs"]["tmp-ro"])},
+                                     doing="compiling the kernels with nowhere to cache them")
     _check_child(proc, fields, ro_install)
     assert fields["CACHE"] == "False"
     assert fields["CACHE_DIR"] == "None"

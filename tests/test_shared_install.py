@@ -8,9 +8,19 @@ read-only, and then, as the unprivileged user ``nobody`` with a home of its own:
 * ``mrac-lesson notebooks DEST`` (the installed command) copies the suite;
 * a file the student changed is refused by name, and ``--force`` replaces it;
 * copying again changes nothing; the package folder itself is refused as a DEST;
-* the copied notebooks run under nbval from outside the repository
-  (``python -m pytest --nbval-lax DEST -p no:cacheprovider``), against the
-  installed package, leaving its folder untouched.
+* copied notebooks run under nbval from outside the repository
+  (``python -m pytest --nbval-lax DEST/... -p no:cacheprovider``), against the
+  installed package, compiling its kernels into the student's own cache and
+  leaving the package folder untouched.
+
+The path is proven on two notebooks (``RUN_FROM_THE_COPY``: the index a student
+opens first, and the lesson's example, which compiles the kernels, writes a CSV
+and checks the lesson's numbers), not all of them, since the full run already
+executes every notebook under nbval: a copied notebook is byte for byte the
+repository's (checked here), the wheel carries every module of the package
+(checked here), and no notebook reads a file outside its own folder (checked
+here), so what a notebook finds in a student's copy is what it finds in the
+repository. Running every notebook again here would add minutes to the test run.
 
 For speed the venv has no dependencies of its own: a ``.pth`` file in its
 site-packages appends this test environment's site-packages (numpy, numba,
@@ -23,21 +33,28 @@ the wheel's. Needs root (to switch to ``nobody``); skipped otherwise, except und
 from __future__ import annotations
 
 import hashlib
+import json
 import os
+import re
 import subprocess
 import sys
 import sysconfig
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 
 import pytest
 
-from install_support import (ROOT, as_nobody_prefix, build_wheel, copy_source_tree, make_read_only,
-                             require_root_and_setpriv, rmtree, unprivileged_ids)
+from install_support import (ROOT, as_nobody_prefix, make_read_only, require_root_and_setpriv, rmtree,
+                             run_reading_lines, say, source_and_wheel, unprivileged_ids)
 from mrac_lesson.classroom.notebook_copies import MANIFEST_NAME, shipped_files
 
 WHAT = "shared-install test"
+#: The notebooks run under nbval from the student's copy (the module's docstring says why these).
+RUN_FROM_THE_COPY = ("00_index.ipynb", "05_second_order_example.ipynb")
+#: A string in a notebook's code that names a file outside the notebook's own folder.
+_OUTSIDE = re.compile(r"""["'](?:\.\./|~/|/[A-Za-z_][\w.-]*/|(?:tests|notebooks|mrac_lesson|tools)/)|__file__""")
 
 
 def _digest(path: Path) -> str:
@@ -49,15 +66,14 @@ def _tree_state(folder: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def hub(tmp_path_factory):
+def hub(request):
     """The wheel installed read-only in a fresh venv, and a way to run its commands as ``nobody``."""
     setpriv = require_root_and_setpriv(WHAT)
     uid, gid = unprivileged_ids()
+    src, wheel = source_and_wheel(request.config, WHAT)
     base = Path(tempfile.mkdtemp(prefix="mrac-hub-", dir="/tmp" if os.path.isdir("/tmp") else None))
     try:
         os.chmod(base, 0o755)
-        src = copy_source_tree(base / "src")
-        wheel = build_wheel(src, base / "dist", WHAT)
         venv = base / "venv"
         subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, capture_output=True,
                        text=True, timeout=120)
@@ -70,7 +86,8 @@ def hub(tmp_path_factory):
         deps = dict.fromkeys([sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]])
         (site / "zz_mrac_test_dependencies.pth").write_text("\n".join(deps) + "\n")
         pkg = site / "mrac_lesson"
-        assert (pkg / "dynamics.py").is_file() and (pkg / "_notebooks" / "00_index.ipynb").is_file()
+        assert (pkg / "core" / "dynamics.py").is_file() and (pkg / "_notebooks" / "00_index.ipynb").is_file(), \
+            f"the installed package lacks its modules or notebooks: {sorted(p.name for p in pkg.iterdir())}"
         make_read_only(pkg)
 
         home = base / "home"
@@ -86,7 +103,9 @@ def hub(tmp_path_factory):
                "TMPDIR": str(tmp), "LC_ALL": "C.UTF-8", "MPLBACKEND": "Agg"}
         prefix = as_nobody_prefix(setpriv, str(python), env, home, (), WHAT)
 
-        def run(*argv, timeout=300):
+        def run(*argv, timeout=300, on_line=None):
+            if on_line is not None:  # the output, stdout and stderr together, line by line as it comes
+                return run_reading_lines(prefix + list(argv), on_line, timeout, env=env, cwd=home)
             return subprocess.run(prefix + list(argv), env=env, cwd=home, capture_output=True, text=True,
                                   timeout=timeout)
 
@@ -103,11 +122,50 @@ def test_wheel_carries_every_shipped_notebook_file(hub):
         inside = sorted(n[len("mrac_lesson/_notebooks/"):] for n in whl.namelist()
                         if n.startswith("mrac_lesson/_notebooks/"))
         entry_points = whl.read(next(n for n in whl.namelist() if n.endswith(".dist-info/entry_points.txt")))
+        modules = sorted(n for n in whl.namelist() if n.startswith("mrac_lesson/") and n.endswith(".py")
+                         and not n.startswith("mrac_lesson/_notebooks/"))
     assert inside == expected
     assert b"mrac-lesson = mrac_lesson.cli:main" in entry_points
+    # every module of the package, its subpackages' included: what the notebooks import from the install
+    source = sorted(p.relative_to(hub["src"]).as_posix() for p in (hub["src"] / "mrac_lesson").rglob("*.py"))
+    assert modules == source, f"in the source, not in the wheel: {sorted(set(source) - set(modules))}"
 
 
-def test_students_copy_refusal_force_and_notebooks_under_nbval(hub):
+def test_no_notebook_reads_a_file_outside_its_folder():
+    """What lets the notebooks not run here run in a student's copy as in the repository (module docstring)."""
+    for name in shipped_files(ROOT / "notebooks"):
+        if not name.endswith(".ipynb"):
+            continue
+        cells = json.loads((ROOT / "notebooks" / name).read_text(encoding="utf-8"))["cells"]
+        for number, cell in enumerate(cells):
+            source = "".join(cell["source"]) if isinstance(cell["source"], list) else cell["source"]
+            found = _OUTSIDE.search(source) if cell["cell_type"] == "code" else None
+            assert found is None, (f"{name}, cell {number}: {found.group(0)!r} names a file outside the notebook's "
+                                   "folder, which a student's copy does not have")
+
+
+class _NotebookProgress:
+    """An ``on_line`` for nbval's verbose output: a terminal line as each notebook's cells are done."""
+
+    def __init__(self, config):
+        self.config, self.current, self.cells = config, None, 0
+
+    def __call__(self, line):
+        found = re.search(r"([^/\s]+?)(?:\.|::)ipynb::\S.* (PASSED|FAILED|ERROR|SKIPPED)\b", line)  # nbval's ids
+        if found is None:
+            return
+        if f"{found.group(1)}.ipynb" != self.current:
+            self.done()
+            self.current, self.cells = f"{found.group(1)}.ipynb", 0
+        self.cells += 1
+
+    def done(self):
+        if self.current is not None:
+            say(self.config, WHAT, f"  {self.current}: {self.cells} cells run")
+        self.current = None
+
+
+def test_students_copy_refusal_force_and_notebooks_under_nbval(hub, request):
     run, home = hub["run"], hub["home"]
     dest = home / "mrac-lesson"
     command = str(hub["venv"] / "bin" / "mrac-lesson")
@@ -160,13 +218,20 @@ def test_students_copy_refusal_force_and_notebooks_under_nbval(hub):
             proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1
 
-    # the copied notebooks, run where the student has them, outside the repository, against the install
-    proc = run(str(hub["python"]), "-m", "pytest", "--nbval-lax", str(dest), "-p", "no:cacheprovider", "-v",
-               "-o", "addopts=", "--rootdir", str(dest), timeout=1500)
-    out = proc.stdout + proc.stderr
+    # notebooks of the copy, run where the student has them, outside the repository, against the install
+    notebooks = [rel for rel in expected if rel in RUN_FROM_THE_COPY]
+    assert notebooks == sorted(RUN_FROM_THE_COPY), f"not shipped: {sorted(set(RUN_FROM_THE_COPY) - set(notebooks))}"
+    say(request.config, WHAT, f"running {', '.join(notebooks)} under nbval from the student's copy, as 'nobody' ...")
+    start, progress = time.perf_counter(), _NotebookProgress(request.config)
+    proc = hub["run"](str(hub["python"]), "-m", "pytest", "--nbval-lax", *(str(dest / rel) for rel in notebooks),
+                      "-p", "no:cacheprovider", "-v", "-o", "addopts=", "--rootdir", str(dest), timeout=1500,
+                      on_line=progress)
+    progress.done()
+    out = proc.stdout
+    say(request.config, WHAT, f"nbval done in {time.perf_counter() - start:.0f} s: "
+                              f"{(out.strip().splitlines() or ['no output'])[-1].strip('= ')}")
     assert proc.returncode == 0, out[-6000:]
     passed = [line for line in proc.stdout.splitlines() if " PASSED" in line]
-    notebooks = [rel for rel in expected if rel.endswith(".ipynb")]
     not_run = [rel for rel in notebooks if not any(Path(rel).stem in line for line in passed)]
     assert not not_run, f"notebooks with no cell run under nbval: {not_run}\n{out[-3000:]}"
     assert " skipped" not in out.splitlines()[-1], out[-2000:]
