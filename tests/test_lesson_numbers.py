@@ -158,3 +158,12 @@ def test_rich_command_drives_estimates_towards_theta_star(lesson_run):
     res = mrac_lesson.simulate(reference="multisine", t_final=200.0)
     assert np.linalg.norm(res.final_theta - LESSON_THETA_STAR) < 0.25 * np.linalg.norm(
         lesson_run.final_theta - LESSON_THETA_STAR)
+
+
+def test_the_package_attributes_no_printed_number_to_the_lesson():
+    """The lesson prints no output: a number computed here is the suite's (issue 21, class 7)."""
+    from mrac_lesson.core import simulation
+
+    doc = simulation.SimulationResult.final_error_norm.__doc__ or ""
+    assert "lesson prints" not in doc and "3.254382e-06 for the lesson's example" in doc
+    assert "lesson prints" not in (simulation.__doc__ or "")

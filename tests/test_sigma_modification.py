@@ -36,7 +36,7 @@ CASES = {
 }
 #: One value that switches each option on (an option added to LoopSpec needs an entry here, which the first
 #: test asks for).
-ON = {"disturbance": 0.1, "u_max": 1.0, "tau_a": 0.05, "sigma_mod": 0.1}
+ON = {"disturbance": 0.1, "u_max": 1.0, "tau_a": 0.05, "sigma_mod": 0.1, "noise": 0.1, "nussbaum": 1.0}
 
 
 # --- independent numpy versions of the loop and its bookkeeping -------------------------------------------------
@@ -114,7 +114,7 @@ def test_off_by_default_and_zero_is_off(lesson_run):
 def test_on_is_an_option_of_the_law_not_a_violation():
     spec = ml.LoopSpec(sigma_mod=0.1, u_max=2.0)
     assert spec.options_on == ("u_max", "sigma_mod") and spec.violations == ("u_max",)
-    assert spec.kernel_options() == {"u_max": 2.0, "tau_a": None, "sigma_mod": 0.1}
+    assert spec.kernel_options() == {"u_max": 2.0, "tau_a": None, "sigma_mod": 0.1, "noise": None, "nussbaum": None}
     assert spec.changes() == {"u_max": 2.0, "sigma_mod": 0.1}
 
 
@@ -158,7 +158,9 @@ def test_V_dot_bookkeeping_holds_along_a_run(changes, solver):
     """V_dot = dissipation + mixed + extra + leakage at every sample, each against numpy, the leakage not zero."""
     res = ml.simulate(t_final=6.0, solver=solver, **changes)
     assert res.success, res.message
-    assert tuple(res.V_dot_terms) == V_DOT_TERMS == ("dissipation", "mixed_term", "extra_term", "leakage_term")
+    assert tuple(res.V_dot_terms) == V_DOT_TERMS == ("dissipation", "mixed_term", "extra_term", "leakage_term",
+                                                     "noise_term", "nussbaum_term")
+    assert not res.noise_term.any() and not res.nussbaum_term.any(), "no noise, no Nussbaum law: their terms are 0"
     scale = np.max(np.abs(res.V_dot))
     np.testing.assert_allclose(res.V_dot, res.dissipation + res.mixed_term + res.extra_term + res.leakage_term,
                                rtol=0, atol=1e-12 * scale, err_msg="V_dot is not the sum of its terms")
@@ -250,8 +252,8 @@ def test_the_kernel_records_are_built_from_the_spec():
 def test_the_memory_estimate_counts_every_signal_of_the_record():
     spec = ml.LoopSpec(tau_a=0.1)
     scalars = len(DiagnosticBuffers._fields) - 2  # all but z_dot and theta_tilde
-    assert spec.bytes_per_sample == 8 * (2 * spec.state_size + spec.order + 1 + scalars + 3), (
-        "LoopSpec.bytes_per_sample should count t, r, d and one number per scalar buffer of DiagnosticBuffers")
+    assert spec.bytes_per_sample == 8 * (2 * spec.state_size + spec.order + 1 + scalars + 4), (
+        "LoopSpec.bytes_per_sample should count t, r, d, nu and one number per scalar buffer of DiagnosticBuffers")
 
 
 def test_the_diagnostics_and_the_results_take_their_names_from_the_record(lesson_run):

@@ -134,3 +134,14 @@ def test_a_converged_loop_does_not_look_too_fast_for_rk4(lesson_run, t_final):
     assert np.max(np.abs(res.z - mrac_lesson.simulate(t_final=t_final, solver="rk45").z)) < 1e-7
     assert res.status == 0, res.message
     assert res.h_rho < 0.1
+
+
+# --- the solver is one of two names, whatever else is given (issue 21, class 7) ------------------------------
+
+@pytest.mark.parametrize("solver", [np.array(["rk4", "rk45"]), ["rk4"], ("rk45",), 4, None, "RK4 "])
+def test_a_solver_that_is_not_one_name_is_refused_by_name(solver):
+    for make in (lambda: mrac_lesson.LoopSpec(solver=solver), lambda: mrac_lesson.simulate(solver=solver)):
+        with pytest.raises(MRACInputError) as info:
+            make()
+        assert info.value.parameter == "solver" and "must be one of rk4, rk45" in str(info.value)
+        assert "ambiguous" not in str(info.value)

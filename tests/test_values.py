@@ -22,7 +22,7 @@ OTHER_VALUE = {
     "a_p": (1.0, 1.3), "b_p": 2.5, "a_m": (4.0, 5.0), "b_m": 3.0, "sign_b": -1.0, "Gamma": (8.0, 8.0, 6.0),
     "Q": (1.0, 2.0), "x0": (0.7, -0.5), "xm0": (0.1, 0.0), "theta0": (0.0, 0.0, 0.1), "t_final": 19.0,
     "dt": 0.001, "solver": "rk45", "reference": "sine", "ref_amplitude": 1.5, "ref_frequency": 0.3, "bound": 1e9,
-    "disturbance": 0.1, "u_max": 3.0, "tau_a": 0.05, "sigma_mod": 0.1,
+    "disturbance": 0.1, "u_max": 3.0, "tau_a": 0.05, "sigma_mod": 0.1, "noise": 0.01, "nussbaum": 1.0,
 }
 
 

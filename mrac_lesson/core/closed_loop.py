@@ -6,6 +6,8 @@ sign ``sign_b``, the adaptation gain ``Gamma`` and the Lyapunov weight ``Q``.
 one :class:`~mrac_lesson.spec.LoopSpec`, solves the design equations once and
 packs the parameters of :func:`~mrac_lesson.dynamics.closed_loop_rhs`: the
 design's fields and the spec's options (``LoopSpec.kernel_options()``), by keyword.
+With the Nussbaum law (``13_unknown_sign``) the controller implements no sign:
+``sign_b`` is kept but not read, and there is no sign mismatch.
 """
 
 from __future__ import annotations
@@ -109,8 +111,14 @@ class ClosedLoop:
 
     @property
     def sign_mismatch(self) -> bool:
-        """True when the implemented sign contradicts ``sgn(b_p)`` (``04_wrong_sign``)."""
-        return self.controller.sign_b != self.plant.sgn_b_p
+        """True when the implemented sign contradicts ``sgn(b_p)`` (``04_wrong_sign``); never with the Nussbaum law."""
+        return self.spec.nussbaum is None and self.controller.sign_b != self.plant.sgn_b_p
+
+    @property
+    def theta_target(self) -> np.ndarray:
+        """What the estimate's error is measured from: ``theta*`` for the lesson's law, ``b_p theta*`` for the
+        Nussbaum law (whose ``theta_hat`` learns ``b_p`` times the matching parameters, ``13_unknown_sign``)."""
+        return self.theta_star if self.spec.nussbaum is None else self.plant.b_p * self.theta_star
 
     def initial_state(self) -> np.ndarray:
         """Augmented initial state ``z(0) = [x(0), x_m(0), theta_hat(0)]`` of the spec."""

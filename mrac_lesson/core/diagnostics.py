@@ -14,11 +14,17 @@ For a trajectory ``z(t)`` of the closed loop :func:`compute_diagnostics` returns
   saturation, actuator lag), the input the plant receives ``u_p`` and the one
   extra term ``b_p sigma_e (u_p - u)``: ``V_dot = dissipation + mixed + extra``;
 * with sigma-modification (``sigma_mod``), the term the leakage adds,
-  ``leakage_term = -sigma_mod |b_p| theta_tilde^T theta_hat``.
+  ``leakage_term = -sigma_mod |b_p| theta_tilde^T theta_hat``;
+* with measurement noise (``noise``), the terms of the noise-free law at the same state and
+  ``noise_term = grad V . (z_dot - z_dot without the noise)``, the rest;
+* with the Nussbaum law of ``13_unknown_sign`` (``nussbaum``), ``V = 1/2 e^T P e + 1/2 theta_tilde^T
+  Gamma^-1 theta_tilde`` with ``theta_tilde = theta_hat - b_p theta*`` (no ``|b_p|``, no mixed term) and
+  ``nussbaum_term = (b_p N(kappa) - 1) kappa_dot / gamma``; in its regulation form ``V = x^2/2``,
+  ``sigma_e = x`` and ``nussbaum_term = (-a_1 + b_p N(kappa)) kappa_dot / gamma``.
 
 Along any run ``V_dot`` is the sum of the terms ``Diagnostics.V_dot_terms``
 (:data:`~mrac_lesson.dynamics.V_DOT_TERMS`: ``dissipation + mixed_term +
-extra_term + leakage_term``). The signals and their names are those of
+extra_term + leakage_term + noise_term + nussbaum_term``). The signals and their names are those of
 :data:`~mrac_lesson.dynamics.DiagnosticBuffers`: a term added there is
 computed, checked for overflow and exposed here and on every result with no
 other change.
@@ -74,7 +80,8 @@ def compute_diagnostics(z, r, loop, d=None) -> Diagnostics:
     r : (N,) ndarray
         Reference at the sample times.
     d : (N,) ndarray, optional
-        Input disturbance at the sample times (default: none).
+        The loop's signal at the sample times: the input disturbance, or the measurement noise when the
+        spec's ``noise`` is on (default: none).
     loop : ClosedLoop
         The loop that produced ``z`` (gives ``P``, ``Q``, ``Gamma``, ``theta*``, ``b_p``).
     """
@@ -86,7 +93,11 @@ def compute_diagnostics(z, r, loop, d=None) -> Diagnostics:
     out = DiagnosticBuffers(**{name: np.empty((N,) + rows.get(name, ())) for name in SIGNALS})
     done = announce_compile(lyapunov_terms_along, "the Lyapunov diagnostics")
     with np.errstate(all="ignore"):
-        lyapunov_terms_along(z, r, d, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma), loop.theta_star, out)
+        b_p, nussbaum = loop.plant.b_p, loop.spec.nussbaum is not None
+        weight = 1.0 if nussbaum else abs(b_p)                               # V's weight of theta_tilde
+        coeff = 0.0 if nussbaum else b_p - abs(b_p) * loop.sign_b             # the mixed term's coefficient
+        lyapunov_terms_along(z, r, d, loop.params, loop.P, loop.Q, np.linalg.inv(loop.Gamma),
+                             np.ascontiguousarray(loop.theta_target), weight, coeff, out)
     done()
     finite_state = np.all(np.isfinite(z), axis=1)
     overflow = False

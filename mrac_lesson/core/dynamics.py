@@ -17,6 +17,13 @@ the plant row. A modification of the law, off by default, adds one term:
 
 * sigma-modification (leakage):  ``- sigma_mod Gamma theta_hat`` (``sigma_mod = None``: off).
 
+The Nussbaum law of ``13_unknown_sign`` (``nussbaum``, off by default) replaces the sign by a gain
+``N(kappa)`` with one more state ``kappa``, last in ``z``:
+
+* tracking:    ``u = N(kappa) v``, ``v = theta_hat^T omega``, ``theta_hat_dot = -Gamma omega sigma_e``,
+  ``kappa_dot = gamma sigma_e v``;
+* regulation:  ``u = N(kappa) x_1``, ``kappa_dot = gamma x_1^2`` (``theta_hat`` held), a first-order plant.
+
 Beyond the theorem (``12_beyond_the_theorem``), three violations of its
 hypotheses, each off by default, change only what the plant receives,
 ``x_dot = A_p x + b_p b0 u_p`` with ``u_p`` from :func:`plant_input`:
@@ -26,7 +33,10 @@ hypotheses, each off by default, change only what the plant receives,
   the end of ``z = [x, x_m, theta_hat, u_a]`` (``tau_a = None``: off, no state);
 * input disturbance:    ``u_p = (u_a or sat(u)) + d(t)``.
 
-The controller's ``u = theta_hat^T omega`` and the adaptive law are unchanged by them.
+The controller's ``u = theta_hat^T omega`` and the adaptive law are unchanged by them. A fourth, measurement
+noise (``noise``), changes what the controller reads instead: ``x + nu(t)`` in every component, in ``u``
+and in the law. The kernels receive one signal beside ``r``, ``d``: the disturbance, or the noise when
+``noise`` is on (the two are never on together).
 Every integrator, the diagnostics, the batch runner and the widgets call this
 function; it is compiled with numba and also callable from plain Python.
 
@@ -73,6 +83,9 @@ __all__ = [
     "V_DOT_TERMS",
     "closed_loop_rhs",
     "plant_input",
+    "measured",
+    "nussbaum_value",
+    "kappa_index",
     "scaled_by",
     "run_params",
     "order_tag",
@@ -117,7 +130,7 @@ BATCH_STATS = ("n_kept", "code", "peak_e", "peak_u", "h_rho", "last_over")
 #: diagnostics and the results take their names from here).
 DiagnosticBuffers = namedtuple("DiagnosticBuffers",
                                ["z_dot", "u", "sigma_e", "theta_tilde", "V", "V_dot", "dissipation", "mixed_term",
-                                "u_p", "extra_term", "leakage_term"])
+                                "u_p", "extra_term", "leakage_term", "noise_term", "nussbaum_term"])
 #: The terms whose sum is ``V_dot`` along any run: ``dissipation`` and every buffer named ``*_term``.
 V_DOT_TERMS = tuple(name for name in DiagnosticBuffers._fields if name == "dissipation" or name.endswith("_term"))
 
@@ -186,6 +199,118 @@ def _scaled_by_impl(option, value):
     return lambda option, value: option * value
 
 
+def measured(value, d, noise):
+    """A state component as the controller reads it: ``value + d`` with measurement noise on (``d`` is then
+    ``nu``), ``value`` itself without (compiled: exactly ``value``, by the type of ``noise``)."""
+    return value if noise is None else value + d
+
+
+@overload(measured, inline="always")
+def _measured_impl(value, d, noise):
+    if isinstance(noise, types.NoneType):
+        return lambda value, d, noise: value
+    return lambda value, d, noise: value + d
+
+
+def input_part(d, noise):
+    """The part of the signal ``d`` the plant's input receives: all of it, or nothing when it is noise."""
+    return d if noise is None else 0.0
+
+
+@overload(input_part, inline="always")
+def _input_part_impl(d, noise):
+    if isinstance(noise, types.NoneType):
+        return lambda d, noise: d
+    return lambda d, noise: 0.0
+
+
+@njit(cache=CACHE, error_model="numpy")
+def nussbaum_value(kappa, code):
+    """``N(kappa)`` of :data:`~mrac_lesson.spec.NUSSBAUM_FUNCTIONS` number ``code``: 0 ``kappa^2 cos kappa``,
+    1 ``kappa cos kappa``, 2 ``kappa^2`` (left to LLVM to inline: its branches upset numba's own inliner)."""
+    if code == 0.0:
+        return kappa * kappa * np.cos(kappa)
+    if code == 1.0:
+        return kappa * np.cos(kappa)
+    return kappa * kappa
+
+
+def nussbaum_states(nussbaum):
+    """Entries the Nussbaum law adds to ``z``: 0 without it, 1 (``kappa``) with it (compiled: a constant)."""
+    return 0 if nussbaum is None else 1
+
+
+@overload(nussbaum_states, inline="always")
+def _nussbaum_states_impl(nussbaum):
+    if isinstance(nussbaum, types.NoneType):
+        return lambda nussbaum: 0
+    return lambda nussbaum: 1
+
+
+def kappa_index(n, tau_a):
+    """Where ``kappa`` sits in ``z``: after ``[x, x_m, theta_hat]`` and the lag's ``u_a``."""
+    return 3 * n + 1 + lag_states(tau_a)
+
+
+@overload(kappa_index, inline="always")
+def _kappa_index_impl(n, tau_a):
+    return lambda n, tau_a: 3 * n + 1 + lag_states(tau_a)
+
+
+def _law_control(z, v, d, params, nussbaum):
+    """``u`` from ``v = theta_hat^T omega`` (compiled only, see :func:`closed_loop_rhs`)."""
+    raise NotImplementedError
+
+
+def _law_gain(sign_b, sigma_e, nussbaum):
+    """The factor of ``Gamma omega`` in ``theta_hat_dot`` (compiled only)."""
+    raise NotImplementedError
+
+
+def _law_rate(z, v, sigma_e, d, params, dz, nussbaum):
+    """``kappa_dot`` into ``dz`` with the Nussbaum law (compiled only)."""
+    raise NotImplementedError
+
+
+# The Nussbaum law, like the actuator lag, is switched on by the *type* of ``params.nussbaum`` (None: off; an
+# array [gamma, law, function]: on), so that the lesson's loop compiles without a trace of it.
+@overload(_law_control, inline="always")
+def _law_control_impl(z, v, d, params, nussbaum):
+    if isinstance(nussbaum, types.NoneType):
+        return lambda z, v, d, params, nussbaum: v
+
+    def nussbaum_control(z, v, d, params, nussbaum):
+        gain = nussbaum_value(z[kappa_index(len(params.order_tag), params.tau_a)], nussbaum[2])
+        regulation = nussbaum[1]  # 1: u = N(kappa) x_1; 0: u = N(kappa) v (no branch: numba inlines this whole)
+        return gain * ((1.0 - regulation) * v + regulation * measured(z[0], d, params.noise))
+    return nussbaum_control
+
+
+@overload(_law_gain, inline="always")
+def _law_gain_impl(sign_b, sigma_e, nussbaum):
+    if isinstance(nussbaum, types.NoneType):
+        return lambda sign_b, sigma_e, nussbaum: -sign_b * sigma_e
+
+    def nussbaum_gain(sign_b, sigma_e, nussbaum):
+        return -sigma_e * (1.0 - nussbaum[1])  # tracking: -sigma_e, no sign; regulation (1): theta_hat held
+    return nussbaum_gain
+
+
+@overload(_law_rate, inline="always")
+def _law_rate_impl(z, v, sigma_e, d, params, dz, nussbaum):
+    if isinstance(nussbaum, types.NoneType):
+        def no_kappa(z, v, sigma_e, d, params, dz, nussbaum):
+            return None
+        return no_kappa
+
+    def kappa_rate(z, v, sigma_e, d, params, dz, nussbaum):
+        x_1 = measured(z[0], d, params.noise)
+        regulation = nussbaum[1]  # 1: kappa_dot = gamma x_1^2; 0: gamma sigma_e v
+        dz[kappa_index(len(params.order_tag), params.tau_a)] = nussbaum[0] * (
+            (1.0 - regulation) * sigma_e * v + regulation * x_1 * x_1)
+    return kappa_rate
+
+
 @njit(cache=CACHE, inline="always", error_model="numpy")
 def row_times(M, i, v, m):
     """``(M v)_i = sum_j M[i, j] v[j]`` over ``j < m`` (``m`` from the plant order: a loop of known length)."""
@@ -244,22 +369,24 @@ def closed_loop_rhs(z, r, params, dz, d=0.0):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.
 
     Implements the plant, the reference model, the control law and the
-    sign-corrected adaptive law (see the module docstring), and the
+    sign-corrected adaptive law (see the module docstring), the
     violations and the modification of the law of ``12_beyond_the_theorem``
-    when ``params`` switches them on.
+    and the Nussbaum law of ``13_unknown_sign`` when ``params`` switches them on.
+    ``sigma_e`` is the one the law uses (from the state it reads: with noise, ``x + nu``).
 
     Parameters
     ----------
     z : (3n + 1,) float64 array
         Augmented state ``[x, x_m, theta_hat]`` (``[x, x_m, theta_hat, u_a]``, 3n + 2 entries, with an
-        actuator lag).
+        actuator lag; ``kappa`` last with the Nussbaum law).
     r : float
         Reference command ``r(t)`` at this instant.
     params : LoopParams
     dz : float64 array like ``z``
         Output buffer for ``z_dot``.
     d : float
-        Input disturbance ``d(t)`` at this instant (default 0).
+        Input disturbance ``d(t)`` at this instant (default 0); the measurement noise ``nu(t)`` when
+        ``params.noise`` is on.
     """
     A_p, b_p, A_m, b_m, Pb0, Gamma, sign_b = params.A_p, params.b_p, params.A_m, params.b_m, params.Pb0, \
         params.Gamma, params.sign_b
@@ -267,12 +394,14 @@ def closed_loop_rhs(z, r, params, dz, d=0.0):
     x = z[:n]
     x_m = z[n:2 * n]
     theta_hat = z[2 * n:3 * n + 1]
-    # omega = [x; r],  u = theta_hat^T omega,  sigma_e = e^T P b0
-    u = theta_hat[n] * r
+    # omega = [x; r],  u = theta_hat^T omega,  sigma_e = e^T P b0  (x as read: x + nu with noise)
+    v = theta_hat[n] * r
     sigma_e = 0.0
     for i in range(n):
-        u += theta_hat[i] * x[i]
-        sigma_e += (x[i] - x_m[i]) * Pb0[i]
+        x_i = measured(x[i], d, params.noise)
+        v += theta_hat[i] * x_i
+        sigma_e += (x_i - x_m[i]) * Pb0[i]
+    u = _law_control(z, v, d, params, params.nussbaum)  # v itself; N(kappa) v with the Nussbaum law
     # x_dot = A_p x + b_p b0 u,  x_m_dot = A_m x_m + b_m b0 r
     for i in range(n):
         acc_p = 0.0
@@ -282,16 +411,18 @@ def closed_loop_rhs(z, r, params, dz, d=0.0):
             acc_m += A_m[i, j] * x_m[j]
         dz[i] = acc_p
         dz[n + i] = acc_m
-    dz[n - 1] += b_p * plant_input(z, u, d, params)
+    dz[n - 1] += b_p * plant_input(z, u, input_part(d, params.noise), params)
     dz[2 * n - 1] += b_m * r
     lag_rate(z, u, params, dz)  # u_a_dot = (sat(u) - u_a) / tau_a, with an actuator lag
-    # theta_hat_dot = -s_b Gamma omega sigma_e  (- sigma_mod Gamma theta_hat, with sigma-modification)
-    gain = -sign_b * sigma_e
+    # theta_hat_dot = -s_b Gamma omega sigma_e  (- sigma_mod Gamma theta_hat, with sigma-modification;
+    # no s_b with the Nussbaum law)
+    gain = _law_gain(sign_b, sigma_e, params.nussbaum)
     for i in range(n + 1):
         acc = Gamma[i, n] * r
         for j in range(n):
-            acc += Gamma[i, j] * x[j]
+            acc += Gamma[i, j] * measured(x[j], d, params.noise)
         dz[2 * n + i] = gain * acc - scaled_by(params.sigma_mod, row_times(Gamma, i, theta_hat, n + 1))
+    _law_rate(z, v, sigma_e, d, params, dz, params.nussbaum)  # kappa_dot, with the Nussbaum law
     return u, sigma_e
 
 
@@ -325,7 +456,7 @@ def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, ou
         next sample on.
     """
     n = len(params.order_tag)
-    m = 3 * n + 1 + lag_states(params.tau_a)
+    m = 3 * n + 1 + lag_states(params.tau_a) + nussbaum_states(params.nussbaum)
     keep_all = out.shape[0] > 2
     k1 = np.empty(m)
     k2 = np.empty(m)
@@ -396,8 +527,27 @@ def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, ou
     u = z[3 * n] * r_scale * r_grid[2 * steps]  # u = theta_hat^T [x; r] at the last sample
     for i in range(n):
         u += z[2 * n + i] * z[i]
+    u = _end_control(z, u, r_scale * r_grid[2 * steps], d_grid[2 * steps], params, k1, params.noise,
+                     params.nussbaum)
     peak_u = max(peak_u, abs(u))
     return steps + 1, STOP_OK, (steps if keep_all else steps % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2), last_over
+
+
+def _end_control(z, u, r, d, params, dz, noise, nussbaum):
+    """``u`` at the last sample: ``u`` as computed (the lesson's law), or from the right-hand side when noise or
+    the Nussbaum law change it (compiled only)."""
+    raise NotImplementedError
+
+
+@overload(_end_control, inline="always")
+def _end_control_impl(z, u, r, d, params, dz, noise, nussbaum):
+    if isinstance(noise, types.NoneType) and isinstance(nussbaum, types.NoneType):
+        return lambda z, u, r, d, params, dz, noise, nussbaum: u
+
+    def from_rhs(z, u, r, d, params, dz, noise, nussbaum):
+        u_now, _ = closed_loop_rhs(z, r, params, dz, d)
+        return u_now
+    return from_rhs
 
 
 def run_params(batch, order_tag, j):
@@ -446,43 +596,104 @@ def rk4_batch(z0, r_grid, d_grid, h, steps, batch, order_tag, bound, settle_tol,
         stats[j, 5] = lo
 
 
+def _clean_rates(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
+    """The noise-free right-hand side at ``z`` into ``dz0`` and its ``(u, sigma_e)`` (compiled only): without
+    noise, ``z_dot``, ``u`` and ``sigma_e`` themselves."""
+    raise NotImplementedError
+
+
+@overload(_clean_rates)
+def _clean_rates_impl(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
+    if isinstance(noise, types.NoneType):
+        def same(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
+            for i in range(z_dot.shape[0]):
+                dz0[i] = z_dot[i]
+            return u, sigma_e
+        return same
+
+    def without_noise(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
+        return closed_loop_rhs(z, r, params, dz0, 0.0)  # nu = 0: the controller reads x itself
+    return without_noise
+
+
+def _nussbaum_terms(k, z, params, z_dot, dz0, v0, sigma0, u0, u_p0, out, nussbaum):
+    """The Nussbaum law's terms at sample ``k`` (compiled only; nothing without the law)."""
+    raise NotImplementedError
+
+
+@overload(_nussbaum_terms)
+def _nussbaum_terms_impl(k, z, params, z_dot, dz0, v0, sigma0, u0, u_p0, out, nussbaum):
+    if isinstance(nussbaum, types.NoneType):
+        def none(k, z, params, z_dot, dz0, v0, sigma0, u0, u_p0, out, nussbaum):
+            out.nussbaum_term[k] = 0.0
+        return none
+
+    def terms(k, z, params, z_dot, dz0, v0, sigma0, u0, u_p0, out, nussbaum):
+        n = len(params.order_tag)
+        kappa = z[k, kappa_index(n, params.tau_a)]
+        gain = nussbaum_value(kappa, nussbaum[2])
+        if nussbaum[1] == 1.0:
+            # regulation: V = x^2/2, V_dot = x x_dot = (-a_1 + b_p N) x^2 + b_p x (u_p - u); sigma_e is x
+            x = z[k, 0]
+            out.sigma_e[k] = x
+            out.V[k] = 0.5 * x * x
+            out.V_dot[k] = x * z_dot[0]
+            out.dissipation[k] = 0.0
+            out.mixed_term[k] = 0.0
+            out.leakage_term[k] = 0.0
+            out.extra_term[k] = params.b_p * x * (u_p0 - u0)
+            out.noise_term[k] = x * (z_dot[0] - dz0[0])
+            out.nussbaum_term[k] = (params.A_p[0, 0] + params.b_p * gain) * x * x
+        else:
+            # tracking: (b_p N(kappa) - 1) sigma_e v = (b_p N - 1) kappa_dot / gamma
+            out.nussbaum_term[k] = (params.b_p * gain - 1.0) * sigma0 * v0
+    return terms
+
+
 @njit(cache=CACHE, error_model="numpy")
-def lyapunov_terms_along(z, r, d, params, P, Q, Gamma_inv, theta_star, out):
-    """The Lyapunov signals of ``03_adaptive_law_and_proof`` and ``04_wrong_sign`` at every sample.
+def lyapunov_terms_along(z, r, d, params, P, Q, Gamma_inv, theta_ref, weight, coeff, out):
+    """The Lyapunov signals of ``03_adaptive_law_and_proof``, ``04_wrong_sign`` and ``13_unknown_sign`` at every
+    sample.
 
     For each row ``z[k]`` it evaluates :func:`closed_loop_rhs` (giving ``z_dot``,
-    ``u`` and ``sigma_e``), then ``theta_tilde = theta_hat - theta*``,
-    ``V = 1/2 e^T P e + 1/2 |b_p| theta_tilde^T Gamma^-1 theta_tilde``, the
-    chain-rule ``V_dot = (P e) . e_dot + |b_p| (Gamma^-1 theta_tilde) . theta_hat_dot``,
-    ``dissipation = -1/2 e^T Q e``, ``mixed = (b_p - |b_p| s_b) sigma_e theta_tilde^T omega``, the
+    ``u`` and ``sigma_e``), then ``theta_tilde = theta_hat - theta_ref``,
+    ``V = 1/2 e^T P e + 1/2 weight theta_tilde^T Gamma^-1 theta_tilde``, the
+    chain-rule ``V_dot = (P e) . e_dot + weight (Gamma^-1 theta_tilde) . theta_hat_dot``,
+    ``dissipation = -1/2 e^T Q e``, ``mixed = coeff sigma_e theta_tilde^T omega``, the
     plant's input ``u_p`` (:func:`plant_input`) and ``extra = b_p sigma_e (u_p - u)``, the term a
-    violation of ``12_beyond_the_theorem`` adds, and ``leakage = -sigma_mod |b_p| theta_tilde^T theta_hat``,
-    the term sigma-modification adds (``V_dot`` is the sum of :data:`V_DOT_TERMS`: ``dissipation + mixed +
-    extra + leakage``), into the buffers of ``out`` (a :class:`DiagnosticBuffers`); ``d`` holds the
-    disturbance at the samples.
-    :func:`mrac_lesson.diagnostics.compute_diagnostics` is the Python front end.
+    violation of ``12_beyond_the_theorem`` adds, ``leakage = -sigma_mod weight theta_tilde^T theta_hat``,
+    the term sigma-modification adds, and the Nussbaum law's ``(b_p N(kappa) - 1) sigma_e v``
+    (``V_dot`` is the sum of :data:`V_DOT_TERMS`), into the buffers of ``out`` (a
+    :class:`DiagnosticBuffers`); ``d`` holds the disturbance (or the noise) at the samples.
+
+    The lesson's law: ``theta_ref = theta*``, ``weight = |b_p|``, ``coeff = b_p - |b_p| s_b``. The Nussbaum
+    law: ``theta_ref = b_p theta*``, ``weight = 1``, ``coeff = 0``; its regulation form has ``V = x^2/2``
+    and ``sigma_e = x``. With measurement noise, ``sigma_e`` is the true ``e^T P b0`` and the terms are those
+    of the noise-free law at the same state, and ``noise_term`` is the rest: ``grad V . (z_dot - z_dot
+    without noise)``. :func:`mrac_lesson.diagnostics.compute_diagnostics` is the Python front end.
     """
-    abs_bp = abs(params.b_p)
-    coeff = params.b_p - abs_bp * params.sign_b
     n = P.shape[0]
     m = n + 1
     e = np.empty(n)
+    dz0 = np.empty(z.shape[1])
     for k in range(z.shape[0]):
-        u, sigma_e = closed_loop_rhs(z[k], r[k], params, out.z_dot[k], d[k])
-        out.u[k] = u
-        out.sigma_e[k] = sigma_e
-        u_p = plant_input(z[k], u, d[k], params)
-        out.u_p[k] = u_p
-        out.extra_term[k] = params.b_p * sigma_e * (u_p - u)
         z_dot = out.z_dot[k]
+        u, sigma_e = closed_loop_rhs(z[k], r[k], params, z_dot, d[k])
+        out.u[k] = u
+        out.u_p[k] = plant_input(z[k], u, input_part(d[k], params.noise), params)
+        u0, sigma0 = _clean_rates(z[k], r[k], d[k], params, z_dot, dz0, u, sigma_e, params.noise)
+        out.sigma_e[k] = sigma0
+        u_p0 = plant_input(z[k], u0, input_part(d[k], params.noise), params)
+        out.extra_term[k] = params.b_p * sigma0 * (u_p0 - u0)
         theta_tilde = out.theta_tilde[k]
         for i in range(n):
             e[i] = z[k, i] - z[k, n + i]
         for i in range(m):
-            theta_tilde[i] = z[k, 2 * n + i] - theta_star[i]
+            theta_tilde[i] = z[k, 2 * n + i] - theta_ref[i]
         ePe = 0.0
         eQe = 0.0
         Pe_edot = 0.0
+        Pe_dnoise = 0.0
         for i in range(n):
             Pe_i = 0.0
             Qe_i = 0.0
@@ -492,22 +703,29 @@ def lyapunov_terms_along(z, r, d, params, P, Q, Gamma_inv, theta_star, out):
             ePe += e[i] * Pe_i
             eQe += e[i] * Qe_i
             Pe_edot += Pe_i * (z_dot[i] - z_dot[n + i])
+            Pe_dnoise += Pe_i * ((z_dot[i] - dz0[i]) - (z_dot[n + i] - dz0[n + i]))
         tGt = 0.0
         tG_thdot = 0.0
+        tG_dnoise = 0.0
         t_omega = theta_tilde[n] * r[k]
+        v0 = z[k, 3 * n] * r[k]
         for i in range(m):
             Gt_i = 0.0
             for j in range(m):
                 Gt_i += Gamma_inv[i, j] * theta_tilde[j]
             tGt += theta_tilde[i] * Gt_i
             tG_thdot += Gt_i * z_dot[2 * n + i]
+            tG_dnoise += Gt_i * (z_dot[2 * n + i] - dz0[2 * n + i])
         for i in range(n):
             t_omega += theta_tilde[i] * z[k, i]
-        out.V[k] = 0.5 * ePe + 0.5 * abs_bp * tGt
-        out.V_dot[k] = Pe_edot + abs_bp * tG_thdot
+            v0 += z[k, 2 * n + i] * z[k, i]
+        out.V[k] = 0.5 * ePe + 0.5 * weight * tGt
+        out.V_dot[k] = Pe_edot + weight * tG_thdot
         out.dissipation[k] = -0.5 * eQe
-        out.mixed_term[k] = coeff * out.sigma_e[k] * t_omega
-        out.leakage_term[k] = scaled_by(params.sigma_mod, -abs_bp * dot(theta_tilde, z[k, 2 * n:3 * n + 1]))
+        out.mixed_term[k] = coeff * sigma0 * t_omega
+        out.leakage_term[k] = scaled_by(params.sigma_mod, -weight * dot(theta_tilde, z[k, 2 * n:3 * n + 1]))
+        out.noise_term[k] = Pe_dnoise + weight * tG_dnoise
+        _nussbaum_terms(k, z, params, z_dot, dz0, v0, sigma0, u0, u_p0, out, params.nussbaum)
 
 
 def _cached_on_disk(kernel) -> bool:

@@ -36,12 +36,12 @@ from .diagnostics import SIGNALS, Diagnostics, compute_diagnostics
 from .dynamics import STOP_BOUND, STOP_NONFINITE, announce_compile, closed_loop_rhs, rk4_run
 from .errors import DivergenceError, MRACInputError, MRACWarning
 from .references import sample_reference
-from .spec import DEFAULT_BOUND, SOLVERS, LoopSpec, spec_from, with_spec_signature
+from .spec import DEFAULT_BOUND, NUSSBAUM_FUNCTIONS, SOLVERS, LoopSpec, spec_from, with_spec_signature
 from .values import ArrayValue, read_only
 
 __all__ = ["SimulationResult", "simulate_loop", "simulate", "SOLVERS", "DEFAULT_BOUND", "STATUS_SUCCESS",
            "STATUS_DIVERGED", "STATUS_STEP_TOO_LARGE", "STATUS_FAILED", "H_RHO_LIMIT", "RK45_MAX_STEPS",
-           "stop_reason", "energy_rose", "status_of", "disturbance_samples"]
+           "stop_reason", "energy_rose", "status_of", "disturbance_samples", "signal_samples", "nussbaum_values"]
 
 RK45_RTOL = 1e-8
 RK45_ATOL = 1e-10
@@ -61,8 +61,8 @@ class SimulationResult(ArrayValue):
     """Trajectory of one run and the signals of the proof along it.
 
     Every array has one row per kept sample and is read-only. The columns of
-    ``z`` are ``[x, x_m, theta_hat]`` (and ``u_a`` last, with an actuator
-    lag). The signals of the proof (``u``, ``sigma_e``, ``V``, ...) are
+    ``z`` are ``[x, x_m, theta_hat]`` (then ``u_a`` with an actuator
+    lag, and ``kappa`` last with the Nussbaum law). The signals of the proof (``u``, ``sigma_e``, ``V``, ...) are
     computed on first access.
 
     Attributes
@@ -94,6 +94,11 @@ class SimulationResult(ArrayValue):
         ``12_beyond_the_theorem`` add to ``V_dot`` (``u_p = u``, ``d = 0``, ``extra_term = 0`` when they are off).
     leakage_term : ndarray
         ``-sigma_mod |b_p| theta_tilde^T theta_hat``, the term sigma-modification adds to ``V_dot`` (0 when off).
+    nu, noise_term : ndarray
+        The measurement noise at the samples and what it adds to ``V_dot`` (0 when off).
+    kappa, N, nussbaum_term : ndarray or None
+        With the Nussbaum law (``13_unknown_sign``): its gain's state ``kappa``, ``N(kappa)`` and the term
+        ``(b_p N(kappa) - 1) kappa_dot / gamma`` of ``V_dot`` (``kappa`` and ``N`` are ``None`` without it).
     V_dot_terms : dict
         The terms above whose sum is ``V_dot`` along the run, by name.
     z_dot : ndarray
@@ -162,19 +167,37 @@ class SimulationResult(ArrayValue):
     @cached_property
     def d(self):
         """The input disturbance at the samples (zeros without one)."""
-        return read_only(disturbance_samples(self.spec, self.t))
+        return read_only(signal_samples(self.spec.disturbance_signal(), self.t))
+
+    @cached_property
+    def nu(self):
+        """The measurement noise at the samples (zeros without it)."""
+        return read_only(signal_samples(self.spec.noise_signal(), self.t))
+
+    @property
+    def kappa(self):
+        """The Nussbaum gain's state ``kappa`` at the samples (``None`` without the Nussbaum law)."""
+        return self.z[:, -1] if self.spec.nussbaum is not None else None
+
+    @cached_property
+    def N(self):
+        """``N(kappa)`` at the samples (``None`` without the Nussbaum law)."""
+        if self.spec.nussbaum is None:
+            return None
+        return read_only(nussbaum_values(self.kappa, self.spec.nussbaum.function))
 
     # diagnostics, on first access -----------------------------------------------------------------------------
     @cached_property
     def diagnostics(self) -> Diagnostics:
-        return compute_diagnostics(self.z, self.r, self.loop, self.d)
+        return compute_diagnostics(self.z, self.r, self.loop, disturbance_samples(self.spec, self.t))
 
     # u, sigma_e, theta_tilde, V, V_dot, the terms of V_dot, ...: one property per signal of the diagnostics,
     # added below the class from their names
 
     @property
     def V_dot_terms(self) -> dict:
-        """The terms whose sum is ``V_dot`` (``dissipation``, ``mixed_term``, ``extra_term``, ``leakage_term``)."""
+        """The terms whose sum is ``V_dot`` (``dissipation``, ``mixed_term``, ``extra_term``, ``leakage_term``,
+        ``noise_term``, ``nussbaum_term``)."""
         return self.diagnostics.V_dot_terms
 
     # summaries ------------------------------------------------------------------------------------------------
@@ -200,7 +223,7 @@ class SimulationResult(ArrayValue):
 
     @property
     def final_error_norm(self) -> float:
-        """``||e(t_end)||`` at the last kept sample (the lesson prints 3.254382e-06)."""
+        """``||e(t_end)||`` at the last kept sample (3.254382e-06 for the lesson's example)."""
         return float(np.linalg.norm(self.e[-1]))
 
     @property
@@ -224,6 +247,14 @@ class SimulationResult(ArrayValue):
         return write_csv(self, path)
 
 
+def nussbaum_values(kappa, function: str) -> np.ndarray:
+    """``N(kappa)`` on an array, for one of :data:`~mrac_lesson.spec.NUSSBAUM_FUNCTIONS` (the kernels'
+    :func:`~mrac_lesson.dynamics.nussbaum_value`, in numpy)."""
+    kappa = np.asarray(kappa, dtype=float)
+    code = NUSSBAUM_FUNCTIONS.index(function)
+    return kappa * kappa * np.cos(kappa) if code == 0 else kappa * np.cos(kappa) if code == 1 else kappa * kappa
+
+
 def _signal(name):
     return property(lambda self: getattr(self.diagnostics, name),
                     doc=f"``{name}`` at the samples (:mod:`mrac_lesson.diagnostics`, computed on first access).")
@@ -237,10 +268,15 @@ del _name
 # ----------------------------------------------------------------------------------------------------------------
 # The two integrators. Each returns (times, z, reason, t_stop, detail, h_rho).
 
-def disturbance_samples(spec, t) -> np.ndarray:
-    """``d`` at the times ``t`` (zeros when the spec has no disturbance)."""
-    signal = spec.disturbance_signal()
+def signal_samples(signal, t) -> np.ndarray:
+    """A validated signal (a :class:`~mrac_lesson.references.Reference`) at the times ``t``; zeros for ``None``."""
     return np.zeros(np.size(t)) if signal is None else sample_reference(signal, t)
+
+
+def disturbance_samples(spec, t) -> np.ndarray:
+    """The kernels' ``d`` at the times ``t``: the disturbance, or the measurement noise when ``noise`` is on
+    (:meth:`~mrac_lesson.spec.LoopSpec.channel_signal`); zeros when neither is."""
+    return signal_samples(spec.channel_signal(), t)
 
 
 def _run_rk4(loop, spec, command, t):
@@ -254,7 +290,7 @@ def _run_rk4(loop, spec, command, t):
                                             finite_bound(spec.bound), np.inf, out)
     done()
     reason = None if kept == t.size else stop_reason(
-        code, loop.sign_mismatch, h_rho, out[kept],
+        code, not spec.V_bounded, h_rho, out[kept],
         lambda: energy_rose(loop, out[0], out[kept], r_grid[0], r_grid[2 * kept]))
     t_stop = float(t[kept]) if reason else None
     return _trimmed(t, kept), _trimmed(out, kept), reason, t_stop, "", float(h_rho)
@@ -276,8 +312,9 @@ def stop_reason(code, sign_mismatch, h_rho, z_rejected, energy_rose):
     With the right sign the exact solution keeps ``V(t) <= V(0)`` (``03_adaptive_law_and_proof``), so a
     rejected sample whose ``V`` is above ``V(0)``, or not finite, reached with ``h rho`` beyond
     :data:`H_RHO_LIMIT`, was produced by a step too large for the loop, not by the loop. With the wrong
-    sign no such bound holds and a stop is a divergence; with a fine step it is what it says (a state
-    left the bound, or overflowed). ``energy_rose()`` (see :func:`energy_rose`) is called only in the
+    sign (``sign_mismatch``; :func:`simulate` passes it for the Nussbaum law too, whose ``V`` may rise: any
+    loop without the bound ``V(t) <= V(0)``) no such bound holds and a stop is a divergence; with a fine step
+    it is what it says (a state left the bound, or overflowed). ``energy_rose()`` (see :func:`energy_rose`) is called only in the
     case that needs ``V``, so a sweep builds a run's loop only then.
     """
     reason = {STOP_NONFINITE: "nonfinite", STOP_BOUND: "bound"}.get(int(code))
@@ -300,7 +337,7 @@ def _run_rk45(loop, spec, command, t):
     sample_reference(command, t)  # a command that is not finite on the grid is refused, as for RK4
     params = loop.params
     bound = finite_bound(spec.bound)
-    disturbance = spec.disturbance_signal()
+    disturbance = spec.channel_signal()  # the disturbance, or the measurement noise
     if disturbance is not None:
         sample_reference(disturbance, t)  # as for the command: refused now if not finite on the grid
 
@@ -424,7 +461,7 @@ def simulate(spec: LoopSpec | None = None, *, raise_on_divergence: bool = False,
     ``a_p`` (last row ``[-a_1, ..., -a_n]``), model ``x_m_dot = A_m x_m +
     b_m b0 r`` from ``a_m``, law ``u = theta_hat^T omega``,
     ``theta_hat_dot = -s_b Gamma omega e^T P b0`` with ``A_m^T P + P A_m = -Q`` (``- sigma_mod Gamma theta_hat``
-    with sigma-modification).
+    with sigma-modification; with ``nussbaum``, the Nussbaum law of ``13_unknown_sign`` in place of ``s_b``).
 
     Parameters
     ----------
@@ -435,8 +472,9 @@ def simulate(spec: LoopSpec | None = None, *, raise_on_divergence: bool = False,
     **changes
         Any setting of :class:`~mrac_lesson.spec.LoopSpec`: ``a_p, b_p, a_m, b_m, sign_b, Gamma, Q, x0,
         xm0, theta0, t_final, dt, solver, reference, ref_amplitude, ref_frequency, bound``, and the
-        options of ``12_beyond_the_theorem``, off by default (``spec.OPTIONS``: violations of the theorem's
-        hypotheses and modifications of the law). An unknown keyword is an
+        options, off by default (``spec.OPTIONS``: the violations of the theorem's hypotheses and the
+        modifications of the law of ``12_beyond_the_theorem``, the Nussbaum law of ``13_unknown_sign``). An
+        unknown keyword is an
         :class:`~mrac_lesson.errors.MRACInputError` naming it.
 
     Returns
