@@ -25,7 +25,8 @@ teaches them):
     block diagram (``block_diagram``), sympy (``symbolic``) and their cross-check (``cross_check``);
 ``mrac_lesson.topics``
     the lesson's further topics: engineering checks (``monitoring``), the admissible set swept
-    (``sweeps``), persistent excitation (``excitation``), the theorem's violations (``violations``);
+    (``sweeps``), persistent excitation (``excitation``), the theorem's violations (``violations``), the
+    unknown sign and the Nussbaum gain (``nussbaum``);
 ``mrac_lesson.widgets``
     what the notebooks show: figures on caller-owned axes (``plotting``), the block diagram (``diagram``),
     the slider explorer (``explorer``);
@@ -60,7 +61,7 @@ _NAMES = {
     **dict.fromkeys(["atomic_output"], "files"),
     **dict.fromkeys(["MultiSine", "Sine", "Square", "Step", "make_reference"], "core.references"),
     **dict.fromkeys(["SimulationResult", "simulate", "simulate_loop"], "core.simulation"),
-    **dict.fromkeys(["LESSON_EXAMPLE", "LoopSpec"], "core.spec"),
+    **dict.fromkeys(["LESSON_EXAMPLE", "LoopSpec", "Nussbaum"], "core.spec"),
     **dict.fromkeys(["CanonicalPlant", "ReferenceModel", "SignDefiniteSet", "canonical_realization",
                      "companion_matrix", "high_frequency_gain", "input_vector", "relative_degree"], "core.systems"),
 }
@@ -71,7 +72,7 @@ _MODULES = {
                                   "numba_cache", "closed_loop", "diagnostics", "simulation", "references", "batch",
                                   "export"]},
     **{m: f"environments.{m}" for m in ["plain_loop", "block_diagram", "symbolic", "cross_check"]},
-    **{m: f"topics.{m}" for m in ["monitoring", "sweeps", "excitation", "violations"]},
+    **{m: f"topics.{m}" for m in ["monitoring", "sweeps", "excitation", "violations", "nussbaum"]},
     **{m: f"widgets.{m}" for m in ["explorer", "canvas", "plotting", "diagram", "level_sets", "sliders"]},
     **{m: f"classroom.{m}" for m in ["notebook_copies"]},
 }

@@ -134,7 +134,8 @@ class BatchResult(ArrayValue):
 
     @property
     def sign_mismatch(self) -> np.ndarray:
-        return self.sign_b != np.sign(self.b_p)
+        """Runs whose implemented sign is not sgn b_p (none under the Nussbaum law, which reads no sign)."""
+        return (self.sign_b != np.sign(self.b_p)) & (self.spec.nussbaum is None)
 
     def spec_of(self, j: int) -> LoopSpec:
         """The full settings of run ``j``, to rerun it with :func:`~mrac_lesson.simulate`."""
@@ -373,7 +374,7 @@ def simulate_batch(spec: LoopSpec | None = None, *, progress=None, settle_tol: f
     # stop_reason() on the sample the kernel rejected
     status = np.where(h_rho > H_RHO_LIMIT, STATUS_STEP_TOO_LARGE, STATUS_SUCCESS)
     frozen = {name: read_only(checked[name]) for name in columns}  # each run's value, as checked
-    mismatch = sign_b != np.sign(b_p)
+    mismatch = (sign_b != np.sign(b_p)) & (spec.nussbaum is None)  # the Nussbaum law reads no sign
 
     def rose(j):  # the run's V at its rejected sample against V(0); builds the run's loop, so only on demand
         run = ClosedLoop(spec.replace(**{name: _plain(values[j]) for name, values in frozen.items()}))

@@ -142,7 +142,7 @@ class Reference:
 
     @property
     def symbol(self) -> str:
-        return "d" if self.parameter == "disturbance" else "r"
+        return {"disturbance": "d", "noise": "nu"}.get(self.parameter, "r")
 
     def __call__(self, t):
         t = as_real_array(t, "t", "times in s")

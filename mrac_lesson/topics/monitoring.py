@@ -280,6 +280,9 @@ def _continued(spec: LoopSpec, z0, t0: float, **changes) -> LoopSpec:
         raise MRACInputError(spec.violations[0], "a run in segments (polarity flip, supervised restart) is made of "
                                                  "the theorem's loop only: leave "
                                                  f"{' and '.join(spec.violations)} unset here")
+    if spec.nussbaum is not None:  # kappa, the Nussbaum gain's state, would restart at the seam
+        raise MRACInputError("nussbaum", "a run in segments (polarity flip, supervised restart) implements a sign "
+                                         "s_b; the Nussbaum law reads none: leave nussbaum unset here")
     n = spec.order
     command = spec.command()
     return spec.replace(x0=z0[:n], xm0=z0[n:2 * n], theta0=z0[2 * n:3 * n + 1], t_final=spec.t_final - t0,
