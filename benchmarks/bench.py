@@ -9,7 +9,7 @@ in plain numpy, one right-hand-side call per RK4 stage, a Python loop over the 1
 check that it computes the core's trajectory to 1e-12). Against it, in the same process: the compiled RK4
 loop alone (``dynamics.rk4_run``), a whole ``mrac_lesson.simulate()`` call (settings, design, loop,
 diagnostics), sweeps of 1,000 and 10,000 runs, the explorer's update (the run and the scene it sends to the
-page) during a slider drag and for the sign toggle, and the size of what it sends. Then the
+page) during a slider drag, for the sign toggle and for the reset, and the size of what it sends. Then the
 cost of the first use in a new process, for ``simulate()`` and for ``simulate_batch`` separately, with an
 empty numba cache (``NUMBA_CACHE_DIR`` set to a new temporary folder: compile) and with that cache filled.
 
@@ -70,6 +70,50 @@ def time_text(seconds):
     return f"{seconds * 1e3:.2f} ms"
 
 
+def explorer_rows(say: bool = False):
+    """The explorer's update (simulate, then the scene sent to the page): a slider drag one step at a time
+    (Gamma scale from 0.1 to 10, then b_p from 0.5 to 4), sign toggles (a diverged view and back), and resets
+    from a moved Gamma scale (one run, its picture sent before the controls' moves); and the size of a scene.
+    Alone (``say=True`` prints the load average and the rows):
+    ``python -c "import sys; sys.path.insert(0, 'benchmarks'); import bench; bench.explorer_rows(say=True)"``."""
+    from mrac_lesson.widgets.explorer import Explorer
+
+    explorer = Explorer()
+    drag = [("gamma_scale", float(v)) for v in 10.0 ** np.arange(-1.0, 1.0001, 0.05)]
+    drag += [("b_p", float(v)) for v in np.round(np.arange(0.5, 4.0001, 0.1), 1)]
+    toggles = [("sign_b", -1.0), ("sign_b", 1.0)] * 10
+    updates, sizes = {"drag": [], "toggle": [], "reset": []}, []
+    for kind, moves in (("drag", drag), ("toggle", toggles)):
+        for name, value in moves:
+            before = explorer.updates
+            t0 = time.perf_counter()
+            explorer.controls[name].value = value
+            updates[kind].append(time.perf_counter() - t0)
+            assert explorer.updates == before + 1 and explorer.last_error is None
+            sizes.append(len(explorer.figure.scene["data"]))
+    for scale in (0.5, 2.0) * 10:
+        explorer.controls["gamma_scale"].value = scale
+        before = explorer.updates
+        t0 = time.perf_counter()
+        explorer.reset()
+        updates["reset"].append(time.perf_counter() - t0)
+        assert explorer.updates == before + 1 and explorer.last_error is None
+    rows = [(f"explorer update (simulate + the scene sent to the page), median of a {len(drag)}-step slider drag",
+             time_text(statistics.median(updates["drag"])), ""),
+            ("explorer update, slowest of the drag", time_text(max(updates["drag"])), ""),
+            ("explorer, sign toggle (a diverged view and back), median", time_text(statistics.median(
+                updates["toggle"])), ""),
+            ("explorer, reset from a moved Gamma scale (one run, then the controls' moves), median",
+             time_text(statistics.median(updates["reset"])), ""),
+            ("explorer, samples sent per update (float32), largest", f"{max(sizes) / 1024:.0f} KiB", "")]
+    if say:
+        load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+        print(f"mrac_lesson explorer benchmark: {os.cpu_count()} cores{load}")
+        for row in rows:
+            print(f"| {row[0]} | {row[1]} | {row[2]} |")
+    return rows
+
+
 def main():
     spec = LESSON_EXAMPLE
     loop = mrac_lesson.ClosedLoop(spec)
@@ -109,29 +153,7 @@ def main():
     rows.append((f"compiled loop against the lesson's C++ loop ({LESSON_CPP_MS} ms)",
                  f"{t_loop * 1e3 / LESSON_CPP_MS:.1f}x the C++ time", ""))
 
-    from mrac_lesson.widgets.explorer import Explorer
-
-    # The explorer's update (simulate, then the scene sent to the page): a slider drag one step at a time
-    # (Gamma scale from 0.1 to 10, then b_p from 0.5 to 4), then sign toggles (a diverged view and back).
-    explorer = Explorer()
-    drag = [("gamma_scale", float(v)) for v in 10.0 ** np.arange(-1.0, 1.0001, 0.05)]
-    drag += [("b_p", float(v)) for v in np.round(np.arange(0.5, 4.0001, 0.1), 1)]
-    toggles = [("sign_b", -1.0), ("sign_b", 1.0)] * 10
-    updates, sizes = {"drag": [], "toggle": []}, []
-    for kind, moves in (("drag", drag), ("toggle", toggles)):
-        for name, value in moves:
-            before = explorer.updates
-            t0 = time.perf_counter()
-            explorer.controls[name].value = value
-            updates[kind].append(time.perf_counter() - t0)
-            assert explorer.updates == before + 1 and explorer.last_error is None
-            sizes.append(len(explorer.figure.scene["data"]))
-    rows.append((f"explorer update (simulate + the scene sent to the page), median of a {len(drag)}-step slider drag",
-                 time_text(statistics.median(updates["drag"])), ""))
-    rows.append(("explorer update, slowest of the drag", time_text(max(updates["drag"])), ""))
-    rows.append(("explorer, sign toggle (a diverged view and back), median", time_text(statistics.median(
-        updates["toggle"])), ""))
-    rows.append(("explorer, samples sent per update (float32), largest", f"{max(sizes) / 1024:.0f} KiB", ""))
+    rows += explorer_rows()
 
     for what, call in FIRST_USE.items():
         with tempfile.TemporaryDirectory() as cache:

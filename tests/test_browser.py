@@ -6,7 +6,8 @@ change counts as shown when the canvas has painted the new picture (its
 ``executable_path``; every request that is not for the loopback server is
 aborted. Locally, without chromium, the test skips; under ``CI=true`` it must
 run. Set ``MRAC_SCREENSHOT_DIR`` to keep screenshots (the README's come from
-here). The helpers it shares with the app-view test (``test_voila.py``) are in
+here). The page is a 1280 x 720 screen with JupyterLab's file browser open, where the explorer must fit
+(``browser_support.assert_fits``). The helpers it shares with the app-view test (``test_voila.py``) are in
 ``browser_support.py``.
 """
 
@@ -18,8 +19,9 @@ import sys
 
 import pytest
 
-from browser_support import (EXPLORER, free_port, local_browser, move_sliders_and_flip_sign, private_jupyter_env,
-                             require_browser, reset_and_other_commands, shoot, start_server, stop_server)
+from browser_support import (EXPLORER, assert_fits, free_port, local_browser, move_sliders_and_flip_sign,
+                             private_jupyter_env, require_browser, reset_and_other_commands, shoot, start_server,
+                             stop_server)
 
 sync_api = require_browser()
 
@@ -82,6 +84,11 @@ def test_explorer_in_jupyterlab(page, tmp_path, latency_report):
     sync_api.expect(status).to_contain_text("3.254e-06")
     figure = app.locator(".mrac-figure").first
     figure.scroll_into_view_if_needed()
+    if not page.locator(".jp-FileBrowser").first.is_visible():  # the reviewer's JupyterLab: the file browser open
+        page.locator(".jp-SideBar.jp-mod-left .lm-TabBar-tab[data-id='filebrowser']").first.click()
+    sync_api.expect(page.locator(".jp-FileBrowser").first).to_be_visible()
+    page.wait_for_timeout(500)  # the figure repaints to its narrower container
+    assert_fits(app, "JupyterLab at 1280 x 720, file browser open")
     shoot(app, "explorer_lesson.png")
     # the frequency slider can do nothing to a step: it is disabled
     assert app.locator(".mrac-ref-frequency input, .mrac-ref-frequency .noUi-target[disabled], "

@@ -104,8 +104,12 @@ def test_wrong_sign_flip_shows_the_divergence_readably(explorer):
     assert explorer.updates == updates + 1, "one run per change"
     assert res.diverged and res.t_stop == pytest.approx(WRONG_SIGN_T_STOP, abs=1e-12), "the wrong sign diverges"
     assert "implemented sign opposite to sgn b_p" in explorer.status_line
-    assert f"{WRONG_SIGN_T_STOP:.3f} s" in explorer.status_line and f"{WRONG_SIGN_SAMPLES} samples kept" in \
-        explorer.status_line, explorer.status_line
+    shown_peak = np.abs(res.u[:-1]).max()  # the panels leave out the sample past the bound
+    assert f"{WRONG_SIGN_T_STOP:.3f} s" in explorer.status_line and "samples" not in explorer.status_line and \
+        f"peak |u| before the stop = {shown_peak:.3g}" in explorer.status_line, \
+        f"the stop's time and the peak |u| the panels show, no sample count: {explorer.status_line}"
+    assert res.t.size == WRONG_SIGN_SAMPLES and shown_peak < np.abs(res.u).max() / 1e3, \
+        "the sample past the bound is orders of magnitude further: a peak taken over it would not be the panels'"
     assert "color:#b00" in explorer.status.value, "a stop is said in red"
     assert picture(explorer) != before, "the picture changes"
     panels = explorer.figure.scene["panels"]
@@ -188,7 +192,7 @@ def test_settings_outside_a_sliders_range_are_held_and_reset_returns_to_them():
     ex.controls["t_final"].value = 30.0
     ex.controls["gamma_0"].value = 2.0
     ex.reset()
-    assert ex.parameters() == dict(Gamma=[1000.0, 8.0, 5.0], b_p=2.0, sign_b=1.0, reference="step",
+    assert ex.parameters() == dict(Gamma=[1000.0, 8.0, 5.0], b_p=2.0, sign_b=1.0, nussbaum=None, reference="step",
                                    ref_amplitude=-1.0, ref_frequency=7.0, t_final=100.0), "reset returns to them"
 
 
@@ -231,16 +235,82 @@ def test_another_spec():
 def test_the_sign_control_offers_the_sign_choices():
     ex = Explorer(width=7.5, height=5)
     assert tuple(ex.controls["sign_b"].options) == SIGN_CHOICES, "the sign control's choices are SIGN_CHOICES"
+    assert ex.controls["sign_b"].description == "ŝ_b (law)", "the implemented sign, in the notation of 00's table"
+    assert "<small>" not in ex.admissible.value and "admissible set B+ = [0.1, 5]" in ex.admissible.value, \
+        "the admissible set, at the size of the other text"
 
 
-def test_its_display_carries_a_png_of_the_panels_and_the_status_line():
-    ex = Explorer(sign_b=-1.0, width=7.5, height=5)
+def test_the_nussbaum_choice_runs_one_law_on_both_signs_and_shows_its_own_term():
+    ex = Explorer(t_final=5.0, width=7.5, height=5)
+    ex.controls["sign_b"].value = "nussbaum"
+    for b_p in (2.0, -2.0):
+        ex.controls["b_p"].value = b_p
+        res = ex.result
+        assert res.spec.nussbaum is not None and res.loop.plant.b_p == b_p, f"the Nussbaum law runs on b_p = {b_p}"
+        assert res.success and "Nussbaum law, no sign used" in ex.status_line, f"b_p = {b_p}: {ex.status_line}"
+        titles = ["".join(text for text, _ in panel["title"]) for panel in ex.figure.scene["panels"]]
+        assert titles[1].startswith("Applied N(κ)×") and titles[4].startswith("Nussbaum term"), titles
+        rows = {row[1]: index for index, row in enumerate(ex.panels)}
+        _, applied = ex.figure.curve(rows["θ̂r"])
+        np.testing.assert_allclose(applied[-1], res.N[-1] * res.theta[-1, -1], rtol=1e-5,
+                                   err_msg="panel 1 shows the applied gains N(kappa) theta_hat")
+        levels = [ex.figure.curve(rows[name])[1][0] for name in ("θ*x1", "θ*x2", "θ*r")]
+        np.testing.assert_allclose(levels, res.theta_star, rtol=1e-6, err_msg="their dashed levels are theta*")
+        _, shown = ex.figure.curve(rows["mixed term"])
+        assert np.max(np.abs(shown)) == pytest.approx(np.max(np.abs(res.nussbaum_term)), rel=1e-6), \
+            "panel 4 shows the Nussbaum term of V_dot"
+    ex.reset()
+    assert ex.controls["sign_b"].value == 1.0 and ex.result.spec.nussbaum is None, "reset returns to s_b = +1"
+    assert Explorer(nussbaum=1.0, t_final=2.0, width=7.5, height=5).controls["sign_b"].value == "nussbaum", \
+        "a spec with the Nussbaum law starts on that choice"
+
+
+def test_a_b_p_typed_into_its_box_is_applied_or_refused_by_name(explorer):
+    explorer.reset()
+    updates = explorer.updates
+    explorer.b_p_box.value = 0.7
+    assert explorer.controls["b_p"].value == 0.7 and explorer.result.spec.b_p == 0.7, "a value of the grid is run"
+    assert explorer.updates == updates + 1 and "Invalid" not in explorer.status_line, "with one run"
+    for typed in (0.75, 0.0, 7.0, -5.5):
+        updates, before = explorer.updates, picture(explorer)
+        explorer.b_p_box.value = typed
+        assert explorer.updates == updates and picture(explorer) == before, f"b_p = {typed}: no run, the same picture"
+        assert explorer.controls["b_p"].value == 0.7 and explorer.b_p_box.value == 0.7, \
+            f"b_p = {typed}: the slider stays and the box shows the b_p of the run on display"
+        assert "Invalid input: parameter 'b_p'" in explorer.status_line and f"got {typed:g}" in explorer.status_line, \
+            f"b_p = {typed} should be refused naming b_p and the value: {explorer.status_line}"
+        assert explorer.status_line.startswith(Explorer.describe(explorer.result)), "the run's line is kept"
+        assert "color:#b00" in explorer.status.value, "a refusal is said in red"
+    explorer.controls["b_p"].value = -1.3
+    assert explorer.b_p_box.value == -1.3 and "Invalid" not in explorer.status_line, "the box follows the slider"
+
+
+def test_the_reset_sends_its_picture_before_moving_the_controls():
+    explorer = Explorer(width=7.5, height=5)
+    explorer.controls["gamma_0"].value = 2.0
+    explorer.controls["sign_b"].value = -1.0
+    order = []
+    explorer.figure.observe(lambda change: order.append("picture"), names="scene")
+    for name in ("gamma_0", "sign_b"):
+        explorer.controls[name].observe(lambda change, name=name: order.append(name), names="value")
+    explorer.controls["reset"].click()
+    assert order[0] == "picture" and order.count("picture") == 1 and {"gamma_0", "sign_b"} <= set(order), \
+        f"one picture, sent before the controls' moves (each a message the page handles before the next): {order}"
+    assert explorer.result.spec == shown_spec(explorer) and same_loop(explorer.result.spec, LESSON_EXAMPLE)
+
+
+@pytest.mark.parametrize("size, pixels", [(dict(), (1040, 416)), (dict(width=7.5, height=5), (1040, 693))])
+def test_its_display_carries_a_png_of_the_panels_and_the_status_line(size, pixels):
+    ex = Explorer(sign_b=-1.0, **size)
     with matplotlib.rc_context(mrac_lesson.plotting.PROJECTOR_STYLE):  # as in a notebook (savefig.dpi 150)
         data, _metadata = format_display_data(ex)  # what IPython shows of it
     assert "application/vnd.jupyter.widget-view+json" in data, "the live app"
     assert data["text/plain"] == ex.status_line, "the status line for a text viewer"
     image = Image.open(io.BytesIO(base64.b64decode(data["image/png"])))
-    assert image.size == (600, 400), f"a PNG of the figure's size, got {image.size}"
+    assert image.size == pixels, f"{size}: a PNG of {pixels} pixels (the default's as many as the live figure's), " \
+                                 f"got {image.size}"
+    assert min(image.info["dpi"]) >= 79.5, f"{size}: at least 80 dots per inch, or its text is too small; got " \
+                                           f"{image.info['dpi']}"
 
 
 controls = st.fixed_dictionaries({

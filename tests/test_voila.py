@@ -12,10 +12,12 @@ prediction cells and their runs, the checks and the exercises (by their tags),
 so the page holds the text, the answers to open and the live explorer. The test serves a copy of
 the notebook with that ``voila.json``, records and aborts every request that is
 not for the local server, asserts that there was none, waits for the widgets,
-moves the Gamma, b_p and amplitude sliders, flips s_b, resets, picks each other
+checks that the explorer fits a 1280 x 720 screen (``browser_support.assert_fits``),
+moves the Gamma, b_p and amplitude sliders, flips ŝ_b, resets, types a b_p, picks each other
 command and steps the frequency, and checks each change in the figure, with the
 latency reported (and, with ``MRAC_SCREENSHOT_DIR``, written
-to ``app_latency.tsv`` beside the screenshot ``explorer_app.png``).
+to ``app_latency.tsv`` beside the screenshot ``explorer_app.png``). A second page,
+zoomed to 125 %, must cut nothing off either.
 """
 
 from __future__ import annotations
@@ -26,9 +28,9 @@ import sys
 
 import pytest
 
-from browser_support import (EXPLORER, NOTEBOOK_DIR, free_port, local_browser, move_sliders_and_flip_sign,
-                             private_jupyter_env, require_browser, reset_and_other_commands, shoot, start_server,
-                             stop_server)
+from browser_support import (EXPLORER, NOTEBOOK_DIR, assert_fits, free_port, local_browser, local_only,
+                             move_sliders_and_flip_sign, private_jupyter_env, require_browser,
+                             reset_and_other_commands, screen_context, shoot, start_server, stop_server)
 
 sync_api = require_browser()
 
@@ -101,6 +103,7 @@ def test_explorer_as_an_app_page_offline(app_page, voila_app, tmp_path, latency_
     heading = page.locator("h2", has_text="Your explorer")
     (heading.first if heading.count() else app).evaluate("el => el.scrollIntoView({block: 'start'})")
     page.wait_for_timeout(300)
+    assert_fits(app, "the app page at 1280 x 720")
     shoot(page, "explorer_app.png")  # the viewport: the app view as a student sees it
 
     controls = [("Gamma x1 slider", ".mrac-gamma-0"), ("Gamma scale", ".mrac-gamma-scale"),
@@ -114,3 +117,19 @@ def test_explorer_as_an_app_page_offline(app_page, voila_app, tmp_path, latency_
     assert app_page["outside"] == [], f"the app page asked hosts other than the local server: {app_page['outside']}"
     assert outside_sockets == [], f"the app page opened websockets elsewhere: {outside_sockets}"
 
+
+def test_the_app_page_cuts_nothing_off_at_125_percent(app_page, voila_app):
+    context = screen_context(app_page["page"].context.browser, zoom=1.25)
+    local_only(context, voila_app["base"])
+    try:
+        page = context.new_page()
+        page.set_default_timeout(60_000)
+        page.goto(f"{voila_app['base']}/", timeout=180_000)
+        app = page.locator(".mrac-explorer").first
+        app.wait_for(state="visible", timeout=180_000)
+        sync_api.expect(app.locator(".mrac-status")).to_contain_text("final tracking error", timeout=60_000)
+        app.scroll_into_view_if_needed()
+        page.wait_for_timeout(500)
+        assert_fits(app, "the app page at 1280 x 720 zoomed to 125 %", height=None)  # (576 CSS pixels high)
+    finally:
+        context.close()

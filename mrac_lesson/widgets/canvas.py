@@ -3,9 +3,15 @@
 :class:`PanelCanvas` is an anywidget (its JavaScript is the string :data:`PAINTER` below, sent to the
 page by the kernel: no file and no outside request). Python decides everything about a panel, its range,
 its ticks and their labels (:func:`linear_ticks`, :func:`decade_ticks`), its title and the curves'
-styles, and :meth:`PanelCanvas.show` sends it in one message, the samples as one float32 buffer. The
-painter only draws what it is given, the whole canvas at each message, and then counts the picture in
-the canvas's ``data-frame`` attribute (which the browser tests watch).
+styles, and :meth:`PanelCanvas.show` sends it in one message, the samples as one float32 buffer
+(:func:`envelope` thins them for display, keeping the peaks). The painter only draws what it is given, the
+whole canvas at each message, and then counts the picture in the canvas's ``data-frame`` attribute (which
+the browser tests watch).
+
+The picture fits its container: at the size sent, or narrower where the container is (then the panels
+narrow, the text keeping its size; where a panel, or its title at about 10 pt, would not fit, the grid takes
+fewer columns and more rows). It is painted again, at the device's pixels, when the container's width or the
+page's zoom changes.
 """
 
 from __future__ import annotations
@@ -14,12 +20,14 @@ import anywidget
 import numpy as np
 import traitlets
 
-__all__ = ["PanelCanvas", "linear_ticks", "decade_ticks", "symlog", "PAINTER"]
+__all__ = ["PanelCanvas", "envelope", "linear_ticks", "decade_ticks", "symlog", "PAINTER"]
 
 PAINTER = r"""
-const FONT = 14, TITLE = 15, LEFT = 70, RIGHT = 14, TOP = 30, BOTTOM = 46, GAP_X = 24, GAP_Y = 18;
+const FONT = 14, TITLE = 15, LEFT = 70, RIGHT = 14, TOP = 30, BOTTOM = 46, TICKS = 26, GAP_X = 24, GAP_Y = 12;
+const MIN_CELL = 240, SPILL = 20, SMALLEST = 13;  // the narrowest cell; how far a title may run into the next
+// cell's margin; the smallest size a title may shrink to, to fit (about 10 pt)
 
-function text(ctx, label, x, y, size, align) {  // "10^5", "x_m1": the 5 raised, the m1 lowered, both smaller
+function text(ctx, label, x, y, size, align, dry) {  // "10^5", "x_m1": the 5 raised, the m1 lowered, both smaller
   const s = String(label), parts = [], marks = /([_^])([A-Za-z0-9*−-]+)/g;
   let last = 0, m;
   while ((m = marks.exec(s))) {
@@ -31,6 +39,7 @@ function text(ctx, label, x, y, size, align) {  // "10^5", "x_m1": the 5 raised,
   const font = shift => `${shift ? Math.round(size * 0.75) : size}px sans-serif`;
   let whole = 0;
   for (const [piece, shift] of parts) { ctx.font = font(shift); whole += ctx.measureText(piece).width; }
+  if (dry) { return whole; }  // measured, not drawn
   let at = align === "right" ? x - whole : align === "center" ? x - whole / 2 : x;
   ctx.textAlign = "left";
   for (const [piece, shift] of parts) {
@@ -41,25 +50,43 @@ function text(ctx, label, x, y, size, align) {  // "10^5", "x_m1": the 5 raised,
   return whole;
 }
 
-function paint(canvas, scene) {
+function titleRoom(i, cols, cellW) { return cellW - LEFT + (i % cols < cols - 1 ? SPILL : 0); }
+
+function layout(ctx, scene, width) {
+  // as many columns as the scene's, or fewer where a cell, or a title at its smallest, would not fit; and each
+  // title's size: TITLE, or smaller to fit
+  const measure = words => text(ctx, words, 0, 0, TITLE, "left", true);
+  const long = scene.panels.map(p => p.title.reduce((sum, [words]) => sum + measure(words), 0));
+  const fits = (cols, w, i) => w * SMALLEST / TITLE <= titleRoom(i, cols, width / cols);
+  let cols = scene.cols;
+  while (cols > 1 && (width / cols < MIN_CELL || !long.every((w, i) => fits(cols, w, i)))) { cols--; }
+  const room = i => titleRoom(i, cols, width / cols);
+  return { cols, sizes: long.map((w, i) => Math.max(SMALLEST, Math.min(TITLE, Math.floor(TITLE * room(i) / w)))) };
+}
+
+function paint(canvas, scene, room) {
+  // the scene's size, or narrower to fit ``room`` (the container's width): the text keeps its size, the panels
+  // narrow, and where a cell or its title would not fit, the grid takes fewer columns (and more rows, as tall)
   const ratio = window.devicePixelRatio || 1;
-  const { width, height, rows, cols, panels, lines } = scene;
+  const { panels, lines } = scene;
+  const ctx = canvas.getContext("2d");
+  const width = room > 0 ? Math.min(scene.width, Math.floor(room)) : scene.width;
+  const { cols, sizes } = layout(ctx, scene, width), rows = Math.ceil(panels.length / cols);
+  const cellH = scene.height / scene.rows, height = Math.round(cellH * rows), cellW = width / cols;
   if (canvas.width !== Math.round(width * ratio) || canvas.height !== Math.round(height * ratio)) {
     canvas.style.width = `${width}px`;  // (only on a new size: a resize makes the page lay itself out again)
     canvas.style.height = `${height}px`;
     canvas.width = Math.round(width * ratio);
     canvas.height = Math.round(height * ratio);
   }
-  const ctx = canvas.getContext("2d");
   ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
   ctx.fillStyle = "white";
   ctx.fillRect(0, 0, width, height);
   const data = new Float32Array(scene.data.buffer, scene.data.byteOffset, scene.data.byteLength / 4);
-  const cellW = width / cols, cellH = height / rows;
-  const boxes = panels.map((p, i) => {
+  const boxes = panels.map((p, i) => {  // a panel without a time label needs room for its ticks only
     const x0 = (i % cols) * cellW + LEFT, y0 = Math.floor(i / cols) * cellH + TOP;
     return { x0, y0, w: cellW - LEFT - RIGHT - (i % cols < cols - 1 ? GAP_X : 0),
-             h: cellH - TOP - BOTTOM - (Math.floor(i / cols) < rows - 1 ? GAP_Y : 0) };
+             h: cellH - TOP - (p.xlabel ? BOTTOM : TICKS) - (Math.floor(i / cols) < rows - 1 ? GAP_Y : 0) };
   });
   panels.forEach((p, i) => {
     const b = boxes[i];
@@ -90,7 +117,7 @@ function paint(canvas, scene) {
     let at = b.x0;
     for (const [words, colour] of p.title) {
       ctx.fillStyle = colour;
-      at += text(ctx, words, at, b.y0 - 9, TITLE, "left");
+      at += text(ctx, words, at, b.y0 - 9, sizes[i], "left");
     }
     ctx.save();
     ctx.beginPath(); ctx.rect(b.x0, b.y0, b.w, b.h); ctx.clip();
@@ -117,13 +144,44 @@ function paint(canvas, scene) {
 export default {
   render({ model, el }) {
     const canvas = document.createElement("canvas");
+    canvas.style.display = "block";
     el.appendChild(canvas);
-    const draw = () => { const scene = model.get("scene"); if (scene && scene.panels) { paint(canvas, scene); } };
+    let room = 0, ratio = window.devicePixelRatio;  // the container's width and the pixel ratio, as last painted
+    const draw = () => { const scene = model.get("scene"); if (scene && scene.panels) { paint(canvas, scene, room); } };
+    // a new width of the container (the page resized, a side panel opened) or a zoom: paint again, to fit and sharp
+    const fit = () => {
+      const now = el.clientWidth;
+      if (now > 0 && (Math.abs(now - room) >= 1 || window.devicePixelRatio !== ratio)) {
+        room = now;
+        ratio = window.devicePixelRatio;
+        draw();
+      }
+    };
+    const observer = new ResizeObserver(fit);
+    observer.observe(el);
+    window.addEventListener("resize", fit);
     model.on("change:scene", draw);
+    room = el.clientWidth;
     draw();
+    return () => { observer.disconnect(); window.removeEventListener("resize", fit); };
   },
 };
 """
+
+
+def envelope(t, y, max_points: int = 1600):
+    """Min/max envelope of ``y`` for display: about ``max_points`` points, the peaks and both ends kept."""
+    size = t.size
+    if size <= max_points:
+        return t, y
+    per = int(np.ceil(2 * size / max_points))
+    body = ((size - 2) // per) * per  # whole blocks between the first sample and a tail of 1 .. per samples
+    tb, yb = t[1:1 + body].reshape(-1, per), y[1:1 + body].reshape(-1, per)
+    i_min, i_max = np.argmin(yb, axis=1), np.argmax(yb, axis=1)
+    rows = np.arange(tb.shape[0])[:, None]
+    pick = np.column_stack([np.minimum(i_min, i_max), np.maximum(i_min, i_max)])
+    return (np.concatenate([t[:1], tb[rows, pick].ravel(), t[1 + body:]]),
+            np.concatenate([y[:1], yb[rows, pick].ravel(), y[1 + body:]]))
 
 
 def symlog(y):
@@ -175,7 +233,8 @@ def decade_ticks(lo: float, hi: float, signed: bool = False, most: int = 5):
 
 
 class PanelCanvas(anywidget.AnyWidget):
-    """A ``rows`` x ``cols`` grid of line plots of ``width`` x ``height`` pixels, painted in the browser."""
+    """A ``rows`` x ``cols`` grid of line plots of ``width`` x ``height`` pixels at most, painted in the browser
+    (narrower to fit a narrower container: give its layout ``max_width="100%"``)."""
 
     _esm = PAINTER
     scene = traitlets.Dict().tag(sync=True)

@@ -1,28 +1,28 @@
-"""The interactive explorer: controls for Gamma, b_p, s_b and the command, and six panels the browser draws.
+"""The interactive explorer (08): controls for Gamma, b_p, the law (s_b = +1 or -1, or the Nussbaum law of 13) and
+the command; six live panels.
 
-``Explorer()`` is an ipywidgets app: the controls, a status line and a
-:class:`~mrac_lesson.widgets.canvas.PanelCanvas`. Every change of a control reruns
+``Explorer()`` is an ipywidgets app: the controls (three columns, wrapping where the page is narrower), a
+status line and a :class:`~mrac_lesson.widgets.canvas.PanelCanvas`. Every change of a control reruns
 :func:`mrac_lesson.simulate` on the explorer's :class:`~mrac_lesson.spec.LoopSpec` (default the lesson's
-example) with the controls' values, and sends the run to the page: each panel's limits and ticks, and its
-samples, about two per pixel of the panel's width (:func:`envelope` keeps the peaks). The browser paints
-them; nothing is drawn ahead or cached (a run takes a few milliseconds).
+example) and sends the run to the page: each panel's limits, ticks and samples, about two per pixel of its
+width (:func:`~mrac_lesson.widgets.canvas.envelope`), painted by the browser; nothing is drawn ahead or cached.
 
-Panels: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*``; ``u``; ``V`` with ``V(0)``; the mixed term
-of ``04_wrong_sign`` (zero with the right sign); ``||e||`` on a log scale. A run that diverged is shown up to
-just past its stop, marked, on a symmetric-log scale (:func:`~mrac_lesson.widgets.canvas.symlog`).
-Displayed, the explorer also carries a PNG of the same panels
-(:func:`mrac_lesson.plotting.explorer_figure`), which a reader without a kernel sees (the reading copy).
+Panels: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` (the Nussbaum law: its applied ``N(kappa)
+theta_hat``); ``u``; ``V`` with ``V(0)``; the mixed term of ``04_wrong_sign`` (the Nussbaum law: its own term of
+V_dot); ``||e||`` on a log scale. A run that diverged is shown up to just past its stop, marked, on a
+symmetric-log scale (:func:`~mrac_lesson.widgets.canvas.symlog`). Displayed, the explorer also carries a PNG of
+the same panels (:func:`mrac_lesson.plotting.explorer_figure`) for a reader without a kernel.
 
 Every setting the explorer is given is one its controls hold: a slider's range widens to hold a value
 outside it, and a command given as a function gets its own entry in the command menu. What no control can
 hold (a ``b_p`` off the slider's grid, a full ``Gamma``, a figure size out of bounds) is refused with an
-:class:`~mrac_lesson.errors.MRACInputError` naming the parameter.
+:class:`~mrac_lesson.errors.MRACInputError` naming the parameter; so is, in the status line, a ``b_p`` typed
+off that grid into its number box.
 """
 
 from __future__ import annotations
 
 import base64
-import contextlib
 import html
 import io
 import threading
@@ -32,11 +32,11 @@ import ipywidgets as widgets
 import numpy as np
 
 from . import plotting
-from .canvas import PanelCanvas, decade_ticks, linear_ticks, symlog
+from .canvas import PanelCanvas, decade_ticks, envelope, linear_ticks, symlog
 from ..core.errors import MRACInputError, MRACWarning
 from ..core.references import REFERENCE_KINDS
 from ..core.simulation import simulate
-from ..core.spec import LoopSpec, spec_from
+from ..core.spec import SIGN_CHOICES, LoopSpec, sign_settings, spec_from
 from ..core.systems import SignDefiniteSet
 from ..core.validation import as_positive_scalar
 
@@ -46,8 +46,6 @@ __all__ = ["Explorer", "BP_VALUES", "B_MINUS", "B_PLUS", "SIGN_CHOICES", "SLIDER
 B_MINUS, B_PLUS = SignDefiniteSet(-5.0, -0.1), SignDefiniteSet(0.1, 5.0)
 #: Values of the b_p slider: B- and B+ in steps of 0.1 (zero excluded).
 BP_VALUES = tuple(float(v) for v in np.round(np.concatenate([np.arange(-50, 0), np.arange(1, 51)]) * 0.1, 1))
-#: The choices of the implemented sign s_b: (label, value of ``sign_b``). A new choice is one more line.
-SIGN_CHOICES = (("+1", 1.0), ("-1", -1.0))
 #: The sliders: name -> (label, scale, low, high, step); ``log`` sliders step in the exponent. The range widens
 #: to hold a starting value outside it.
 SLIDERS = {
@@ -68,21 +66,6 @@ UNITS = ("x (state units)", "θ̂ (parameter units)", "u (input units)", "V (ene
 DASHES = {"solid": [], "dash": [7, 4], "dot": [2, 3]}
 
 
-def envelope(t, y, max_points: int = 1600):
-    """Min/max envelope of ``y`` for display: about ``max_points`` points, the peaks and both ends kept."""
-    size = t.size
-    if size <= max_points:
-        return t, y
-    per = int(np.ceil(2 * size / max_points))
-    body = ((size - 2) // per) * per  # whole blocks between the first sample and a tail of 1 .. per samples
-    tb, yb = t[1:1 + body].reshape(-1, per), y[1:1 + body].reshape(-1, per)
-    i_min, i_max = np.argmin(yb, axis=1), np.argmax(yb, axis=1)
-    rows = np.arange(tb.shape[0])[:, None]
-    pick = np.column_stack([np.minimum(i_min, i_max), np.maximum(i_min, i_max)])
-    return (np.concatenate([t[:1], tb[rows, pick].ravel(), t[1 + body:]]),
-            np.concatenate([y[:1], yb[rows, pick].ravel(), y[1 + body:]]))
-
-
 def _slider(value: float, label: str, scale: str, lo: float, hi: float, step: float, **style):
     """A slider on ``[lo, hi]``, widened to hold ``value``, whose grid passes through ``value``.
 
@@ -99,6 +82,24 @@ def _slider(value: float, label: str, scale: str, lo: float, hi: float, step: fl
     return kind(min=low, max=high, step=step, value=value, description=label, readout_format=".3g", **style)
 
 
+def _on_grid(b_p: float) -> float:
+    """``b_p`` if it is a value of the b_p slider (:data:`BP_VALUES`); else an MRACInputError naming ``b_p``."""
+    if b_p not in BP_VALUES:
+        raise MRACInputError("b_p", f"the explorer's slider takes b_p in [-5, -0.1] or [0.1, 5] in steps of 0.1, "
+                                    f"got {b_p:g}")
+    return float(b_p)
+
+
+def _shown(res) -> int:
+    """How many samples of ``res`` the panels show: all, or those inside the bound of a run that stopped."""
+    return res.t.size - 1 if res.t_stop is not None and res.t.size > 1 else res.t.size
+
+
+def _said(line: str, alarm=False) -> str:
+    """A line as HTML: red for an alarm; lines 1.3 high (not the widget's 28 px: two fit the height kept)."""
+    return f"<div style='color:{'#b00' if alarm else 'inherit'};line-height:1.3'>{html.escape(line)}</div>"
+
+
 def _v_dot_held(result) -> bool:
     """True when the chain-rule V_dot stayed <= 0 along the run (to rounding)."""
     scale = max(1.0, float(np.max(np.abs(result.V_dot))))
@@ -107,8 +108,7 @@ def _v_dot_held(result) -> bool:
 
 def _figure_size(width, height, dpi):
     """``(width, height, dpi)`` checked against :data:`FIGURE_BOUNDS`; an MRACInputError names what is out."""
-    width, height = as_positive_scalar(width, "width"), as_positive_scalar(height, "height")
-    dpi = as_positive_scalar(dpi, "dpi")
+    width, height, dpi = (as_positive_scalar(v, k) for v, k in ((width, "width"), (height, "height"), (dpi, "dpi")))
     d_lo, d_hi = FIGURE_BOUNDS["dpi"]
     if not d_lo <= dpi <= d_hi:
         raise MRACInputError("dpi", f"must lie in [{d_lo:g}, {d_hi:g}] dots per inch, got {dpi:g}")
@@ -130,7 +130,9 @@ class Explorer:
         values and the reset button returns to them. ``Gamma`` must be diagonal (one slider per entry) and
         ``b_p`` a value of the b_p slider (:data:`BP_VALUES`).
     width, height, dpi : float
-        Size of the figure in inches and its resolution (within :data:`FIGURE_BOUNDS`).
+        Size of the figure in inches and its resolution (within :data:`FIGURE_BOUNDS`); the default, 1040 x 416
+        pixels, leaves the controls, the status line and both rows of panels on one 720-pixel screen. A
+        narrower container narrows the panels, or takes fewer of them per row.
     **changes
         Settings applied to ``spec`` first, as in :func:`mrac_lesson.simulate`.
 
@@ -139,67 +141,72 @@ class Explorer:
     controls : dict of ipywidgets
         ``gamma_0 ... gamma_n`` (one per diagonal entry of Gamma), ``gamma_scale``, ``b_p``, ``sign_b``,
         ``reference``, ``ref_amplitude``, ``ref_frequency``, ``t_final`` and the ``reset`` button.
+    b_p_box : ipywidgets.FloatText
+        The number beside the b_p slider, to type into: a value of its grid moves it; any other is refused.
     status : ipywidgets.HTML
-        The final tracking error, peak ``|u|``, whether ``V_dot <= 0`` held, or the time and cause of a
-        stop; :attr:`status_line` is the same as plain text.
+        The final error, peak ``|u|``, whether ``V_dot <= 0`` held (the Nussbaum law: its final ``kappa``), or
+        when and why a run stopped; :attr:`status_line` is the same as plain text.
     figure : PanelCanvas
         The six panels, painted in the page; its ``scene`` is what it shows (:attr:`panels` names the curves).
-    result : SimulationResult or None
-        The run on display (``None`` after an invalid input).
-    last_error : Exception or None
-        An unexpected error of the last update (shown in the status, never raised).
+    result, last_error : SimulationResult or None, Exception or None
+        The run on display (``None`` after an invalid input); an unexpected error of the last update (shown).
     updates : int
         Runs made: one per change of a control, one per reset.
     widget : ipywidgets.Widget
-        The whole app; displaying the explorer displays it, with a PNG of the panels for viewers without a kernel.
+        The whole app, which displaying the explorer displays (with the PNG).
     """
 
-    def __init__(self, spec: LoopSpec | None = None, *, width=13.0, height=7.2, dpi=80, **changes):
+    def __init__(self, spec: LoopSpec | None = None, *, width=13.0, height=5.2, dpi=80, **changes):
         self.spec = spec_from(spec, changes)
         gamma = self.spec.Gamma_matrix
         if np.count_nonzero(gamma - np.diag(np.diag(gamma))):
             raise MRACInputError("Gamma", "the explorer sets Gamma with one slider per diagonal entry: give a "
                                           "diagonal Gamma")
-        if self.spec.b_p not in BP_VALUES:
-            raise MRACInputError("b_p", f"the explorer's slider takes b_p in [-5, -0.1] or [0.1, 5] in steps of "
-                                        f"0.1, got {self.spec.b_p:g}")
+        _on_grid(self.spec.b_p)
         self.width, self.height, self.dpi = _figure_size(width, height, dpi)
         self.n = self.spec.order
-        self.result, self.last_error, self.updates, self.status_line = None, None, 0, ""
-        self._holding = False
-        self._lock = threading.RLock()  # widget messages may come on another thread (JupyterLab's subshells)
+        self.result, self.last_error, self.updates, self.status_line, self._run_line = None, None, 0, "", ""
+        self._holding, self._lock = False, threading.RLock()  # messages may come on another thread (subshells)
         self.controls = self._build_controls()
+        self._start = {name: control.value for name, control in self.controls.items() if name != "reset"}
         self.admissible = widgets.HTML()
-        self.status = widgets.HTML(layout=widgets.Layout(min_height="2.5em"))
-        self.status.add_class("mrac-status")
-        self.figure = PanelCanvas(layout=widgets.Layout(width=f"{round(self.width * self.dpi)}px"))
+        # two lines kept for the status, so that a wrapped line moves nothing; the figure no wider than its container
+        self.status = widgets.HTML(layout=widgets.Layout(min_height="2.6em")).add_class("mrac-status")
+        self.figure = PanelCanvas(layout=widgets.Layout(width=f"{round(self.width * self.dpi)}px", max_width="100%"))
         self.figure.add_class("mrac-figure")
         self.widget = self._layout()
         self.update()
-        for name, control in self.controls.items():
-            if name != "reset":
-                control.observe(self._on_change, names="value")
+        for name in self._start:  # every control but the reset button
+            self.controls[name].observe(self._on_change, names="value")
         self.controls["reset"].on_click(lambda _button: self.reset())
+        self.b_p_box.observe(self._on_typed_b_p, names="value")
 
     # construction ---------------------------------------------------------
     def _build_controls(self) -> dict:
-        style = dict(continuous_update=True, style={"description_width": "7em"}, layout=widgets.Layout(width="24em"))
+        # columns of 21 em: three side by side in 848 px (JupyterLab at 1280 px, its file browser open)
+        width = lambda em, **more: widgets.Layout(width=f"{em}em", **more)  # noqa: E731
+        label = {"description_width": "6em"}
+        style = dict(continuous_update=True, style=label, layout=width(21))
         spec, c = self.spec, {}
         labels = [f"Γ x{i + 1}" for i in range(self.n)] + ["Γ r"]
-        for i, (label, value) in enumerate(zip(labels, np.diag(spec.Gamma_matrix))):
-            c[f"gamma_{i}"] = _slider(float(value), label, *GAMMA_SLIDER, **style)
+        for i, (name, value) in enumerate(zip(labels, np.diag(spec.Gamma_matrix))):
+            c[f"gamma_{i}"] = _slider(float(value), name, *GAMMA_SLIDER, **style)
         c["gamma_scale"] = _slider(1.0, *SLIDERS["gamma_scale"], **style)
-        c["b_p"] = widgets.SelectionSlider(options=BP_VALUES, value=spec.b_p, description="b_p (plant)", **style)
-        c["sign_b"] = widgets.ToggleButtons(options=SIGN_CHOICES, value=spec.sign_b, description="s_b (law)",
-                                            style={"description_width": "7em", "button_width": "auto"})
+        # the slider's own readout takes typing and ignores it (ipywidgets 8): a number box of its own instead
+        c["b_p"] = widgets.SelectionSlider(options=BP_VALUES, value=spec.b_p, description="b_p (plant)", readout=False,
+                                           **dict(style, layout=width(16.5)))
+        self.b_p_box = widgets.FloatText(value=spec.b_p, step=0.1, continuous_update=False, layout=width(4.5))
+        self.b_p_box.add_class("mrac-b-p-box")
+        law = "nussbaum" if spec.nussbaum is not None else spec.sign_b  # the law: ŝ_b = +1 or -1, or Nussbaum's
+        c["sign_b"] = widgets.ToggleButtons(options=SIGN_CHOICES, value=law, description="ŝ_b (law)",
+                                            style=dict(label, button_width="auto"), layout=width(21, display="flex"))
         kinds = [(kind, kind) for kind in REFERENCE_KINDS]
         kinds += [] if isinstance(spec.reference, str) else [(OWN_COMMAND, spec.reference)]
-        c["reference"] = widgets.Dropdown(options=kinds, value=spec.reference, description="reference",
-                                          style={"description_width": "7em"})
+        c["reference"] = widgets.Dropdown(options=kinds, value=spec.reference, description="reference", style=label,
+                                          layout=width(21))
         for name in ("ref_amplitude", "ref_frequency", "t_final"):
             c[name] = _slider(float(getattr(spec, name)), *SLIDERS[name], **style)
-        c["reset"] = widgets.Button(description="reset to the starting settings", icon="undo",
-                                    layout=widgets.Layout(width="24em"))
+        c["reset"] = widgets.Button(description="reset to the starting settings", icon="undo", layout=width(20.5))
         for name, control in c.items():
             control.add_class(f"mrac-{name.replace('_', '-')}")
         return c
@@ -207,11 +214,10 @@ class Explorer:
     def _layout(self):
         c = self.controls
         gammas = widgets.VBox([c[f"gamma_{i}"] for i in range(self.n + 1)] + [c["gamma_scale"]])
-        plant = widgets.VBox([c["b_p"], self.admissible, c["sign_b"]])
-        command = widgets.VBox([c["reference"], c["ref_amplitude"], c["ref_frequency"], c["t_final"], c["reset"]])
-        app = widgets.VBox([widgets.HBox([gammas, plant, command]), self.status, self.figure])
-        app.add_class("mrac-explorer")
-        return app
+        plant = widgets.VBox([widgets.HBox([c["b_p"], self.b_p_box]), self.admissible, c["sign_b"], c["reset"]])
+        command = widgets.VBox([c["reference"], c["ref_amplitude"], c["ref_frequency"], c["t_final"]])
+        controls = widgets.HBox([gammas, plant, command], layout=widgets.Layout(flex_flow="row wrap"))
+        return widgets.VBox([controls, self.status, self.figure]).add_class("mrac-explorer")
 
     @property
     def panels(self) -> list:
@@ -226,9 +232,9 @@ class Explorer:
         return rows + [(2, "u", COLOURS[2], "solid"), (3, "V", COLOURS[0], "solid"), (3, "V(0)", "black", "dot"),
                        (4, "mixed term", COLOURS[3], "solid"), (5, "‖e‖", COLOURS[4], "solid")]
 
-    def _titles(self):
+    def _titles(self, nussbaum=False):
         """Each panel's title as (text, colour) pieces: the curves' names in their colours, so no legend box
-        covers a curve."""
+        covers a curve. Under the Nussbaum law panel 1 shows the gains it applies, N(κ)θ̂, and panel 4 its V_dot term."""
         ink = "#222"
 
         def key(label, names):
@@ -239,37 +245,30 @@ class Explorer:
 
         theta = [f"θ̂_x{i + 1}" for i in range(self.n)] + ["θ̂_r"]  # the painter lowers what follows _
         return [key("Tracking: ", [f"x_{i + 1}" for i in range(self.n)]) + [("; dashed: x_m", ink)],
-                key("Estimates ", theta) + [("; dashed: θ*", ink)], [("Control u", ink)],
-                [("Lyapunov function V; dotted: V(0)", ink)], [("Mixed term (0 with the right sign)", ink)],
+                key("Applied N(κ)× " if nussbaum else "Estimates ", theta) + [("; dashed: θ*", ink)],
+                [("Control u", ink)], [("Lyapunov function V; dotted: V(0)", ink)],
+                [("Nussbaum term (b_p N(κ) − 1) κ̇/γ" if nussbaum else "Mixed term (0 with the right sign)", ink)],
                 [("Tracking-error norm ‖e‖", ink)]]
 
     # state -------------------------------------------------------------------
-    def parameters(self) -> dict:
-        """The settings the controls give (keywords of :meth:`LoopSpec.replace`)."""
-        v = {name: control.value for name, control in self.controls.items() if name != "reset"}
+    def parameters(self, values: dict | None = None) -> dict:
+        """The settings the controls give (keywords of :meth:`LoopSpec.replace`), or would give with ``values``."""
+        v = values or {name: control.value for name, control in self.controls.items() if name != "reset"}
         gamma = [v[f"gamma_{i}"] * v["gamma_scale"] for i in range(self.n + 1)]
-        return dict(Gamma=gamma, b_p=float(v["b_p"]), sign_b=v["sign_b"], reference=v["reference"],
+        return dict(Gamma=gamma, b_p=float(v["b_p"]), **sign_settings(v["sign_b"], self.spec.nussbaum), reference=v["reference"],
                     ref_amplitude=v["ref_amplitude"], ref_frequency=v["ref_frequency"], t_final=v["t_final"])
 
     def reset(self):
-        """Put every control back to the explorer's starting spec and redraw once."""
-        c, spec = self.controls, self.spec
-        with self._held():
-            for i, value in enumerate(np.diag(spec.Gamma_matrix)):
-                c[f"gamma_{i}"].value = float(value)
-            c["gamma_scale"].value = 1.0
-            for name in ("b_p", "sign_b", "reference", "ref_amplitude", "ref_frequency", "t_final"):
-                c[name].value = getattr(spec, name)
-        self.update()
-
-    @contextlib.contextmanager
-    def _held(self):
-        """Change several controls with a single redraw at the end."""
-        self._holding = True
-        try:
-            yield
-        finally:
-            self._holding = False
+        """Put every control back to the explorer's starting spec, with one run. The run goes to the page
+        first: each control's move is a message of its own, and the picture would wait behind them."""
+        with self._lock:
+            self._holding = True  # (no run for each control's move)
+            try:
+                self._update(self._start)
+                for name, value in self._start.items():
+                    self.controls[name].value = value
+            finally:
+                self._holding = False
 
     def _on_change(self, change):
         # a log slider's page sends back 10 ** log10(value), a hair off the value it was set to: no new run
@@ -278,66 +277,83 @@ class Explorer:
         if not (self._holding or echo):
             self.update()
 
+    def _on_typed_b_p(self, change):
+        """A number typed into the b_p box: the slider moves to it (one run), or it is refused by name."""
+        slider = self.controls["b_p"]
+        with self._lock:
+            if self._holding or change["new"] == slider.value:
+                return
+            try:
+                slider.value = _on_grid(change["new"])  # the slider's change makes the run
+            except MRACInputError as exc:
+                self.b_p_box.value = slider.value
+                self.status_line = f"{self._run_line}  |  Invalid input: {exc}; the panels show b_p = {slider.value:g}"
+                self.status.value = _said(self.status_line, alarm=True)
+
     def update(self):
         """Simulate with the current controls and redraw; never raises. One at a time, whatever the thread."""
         with self._lock:
             self._update()
 
-    def _update(self):
+    def _update(self, values=None):
         self.updates += 1
         self.last_error = None
-        params = self.parameters()
+        params = self.parameters(values)
         try:
             with warnings.catch_warnings(record=True) as caught:  # shown in the status line, not as warnings
                 warnings.simplefilter("always", MRACWarning)
                 self.result = simulate(self.spec.replace(**params))
             notes = [str(w.message) for w in caught if issubclass(w.category, MRACWarning)]
             self.status_line = "  |  ".join([self.describe(self.result)] + notes)
-            alarm = not self.result.success or self.result.sign_mismatch or not _v_dot_held(self.result) or notes
+            held = self.result.spec.nussbaum is not None or _v_dot_held(self.result)
+            alarm = not self.result.success or self.result.sign_mismatch or not held or notes
         except Exception as exc:  # shown in the status line: a student never sees a traceback
             self.result = None
             invalid = isinstance(exc, MRACInputError)
             self.last_error = None if invalid else exc
             self.status_line = f"Invalid input: {exc}" if invalid else f"Internal error: {type(exc).__name__}: {exc}"
             alarm = True
-        status = f"<span style='color:{'#b00' if alarm else 'inherit'}'>{html.escape(self.status_line)}</span>"
+        self._run_line = self.status_line
+        status = _said(self.status_line, alarm)
         try:  # the picture first: the page paints it before it lays out the texts below
             self._draw(self.result)
         except Exception as exc:  # pragma: no cover - a drawing failure is reported, never raised
             self.last_error = exc
-            status = f"<span style='color:#b00'>Internal error while drawing: {html.escape(str(exc))}</span>"
+            status = _said(f"Internal error while drawing: {exc}", alarm=True)
         self.status.value = status
+        self.b_p_box.value = params["b_p"]
         kind, B = ("B+", B_PLUS) if params["b_p"] in B_PLUS else ("B-", B_MINUS)
-        self.admissible.value = (f"<small>admissible set {kind} = [{B.b_lo:g}, {B.b_hi:g}] (zero excluded); "
-                                 f"sgn b_p = {B.sign_b:+.0f}</small>")
+        self.admissible.value = _said(f"admissible set {kind} = [{B.b_lo:g}, {B.b_hi:g}]; sgn b_p = {B.sign_b:+.0f}")
         # the frequency does nothing to a step or to the spec's own r(t): the slider says so by being disabled
         self.controls["ref_frequency"].disabled = params["reference"] not in REFERENCE_KINDS[1:]
 
     @staticmethod
     def describe(result) -> str:
         """One plain-text status line for ``result``."""
-        peak_u = float(np.max(np.abs(result.u)))
-        if result.success:
-            held = "yes" if _v_dot_held(result) else "no"
-            warning = "  |  implemented sign opposite to sgn b_p" if result.sign_mismatch else ""
-            return (f"final tracking error ‖e(T)‖ = {result.final_error_norm:.3e}  |  peak |u| = {peak_u:.3g}  |  "
-                    f"V̇ ≤ 0 held: {held}{warning}")
-        return f"{result.message}  |  {result.t.size} samples kept, peak |u| = {peak_u:.3g}"
+        peak_u = float(np.max(np.abs(result.u[:_shown(result)])))  # over the samples the panels show
+        if not result.success:
+            return f"{result.message}  |  peak |u| before the stop = {peak_u:.3g}"
+        if result.spec.nussbaum is not None:  # its V_dot has the Nussbaum term: no sign, nothing to hold
+            law = f"Nussbaum law, no sign used: κ(T) = {result.kappa[-1]:.3g}"
+        else:
+            law = f"V̇ ≤ 0 held: {'yes' if _v_dot_held(result) else 'no'}" + (
+                "  |  implemented sign opposite to sgn b_p" if result.sign_mismatch else "")
+        return f"final tracking error ‖e(T)‖ = {result.final_error_norm:.3e}  |  peak |u| = {peak_u:.3g}  |  {law}"
 
     def series(self, res) -> list:
-        """What the panels show of the run ``res``: one ``(t, y)`` per trace (:attr:`panels`), before display.
-
-        A diverged run ends at its last sample inside the bound (the one past it is often orders of magnitude
-        further, the growth outrunning any step); ``theta*`` and ``V(0)`` are levels across the time axis.
-        """
-        stop = res.t_stop is not None
-        keep = res.t.size - 1 if stop and res.t.size > 1 else res.t.size
+        """What the panels show of the run ``res``: one ``(t, y)`` per trace (:attr:`panels`), before display;
+        a diverged run up to its last sample inside the bound, ``theta*`` and ``V(0)`` as levels."""
+        keep = _shown(res)
         t, end = res.t[:keep], self.time_axis_end(res)
         level = lambda value: (np.array([0.0, end]), np.array([value, value]))  # noqa: E731
         columns = [res.x[:keep, i] for i in range(self.n)] + [res.xm[:keep, i] for i in range(self.n)]
         columns += [res.theta[:keep, k] for k in range(self.n + 1)]
+        nussbaum = res.spec.nussbaum is not None  # the gains it applies, u = N(kappa) theta_hat' omega; its V_dot term
+        if nussbaum:
+            columns[2 * self.n:] = [res.N[:keep] * y for y in columns[2 * self.n:]]
         out = [(t, y) for y in columns] + [level(value) for value in res.theta_star]
-        out += [(t, res.u[:keep]), (t, res.V[:keep]), level(res.V[0]), (t, res.mixed_term[:keep])]
+        term = res.nussbaum_term if nussbaum else res.mixed_term
+        out += [(t, res.u[:keep]), (t, res.V[:keep]), level(res.V[0]), (t, term[:keep])]
         return out + [(t, np.maximum(np.linalg.norm(res.e[:keep], axis=1), 1e-16))]
 
     @staticmethod
@@ -353,7 +369,7 @@ class Explorer:
         xticks = [(v, label) for v, label in linear_ticks(0.0, end, 7)[1] if 0.0 <= v <= end * (1 + 1e-9)]
         points = int(2 * self.width * self.dpi / 3)  # two per pixel of a panel's width
         panels, lines = [], []
-        for index, title in enumerate(self._titles()):
+        for index, title in enumerate(self._titles(res is not None and res.spec.nussbaum is not None)):
             scale = "log" if index == 5 else "symlog" if diverged else "linear"
             shape = {"log": np.log10, "symlog": symlog, "linear": np.asarray}[scale]
             members = [k for k, row in enumerate(self.panels) if row[0] == index]
@@ -376,10 +392,10 @@ class Explorer:
         data = bundle[0] if isinstance(bundle, tuple) else bundle
         if self.result is not None:
             buffer = io.BytesIO()
-            # the same pixels, but never fewer inches than the default's: below that the panels' text crowds them out
-            grow = max(1.0, 13.0 / self.width, 7.2 / self.height)
-            plotting.explorer_figure(self.result, self.width * grow, self.height * grow, self.dpi / grow).savefig(
-                buffer, format="png", dpi="figure")  # the figure's own pixels, whatever savefig.dpi says
+            # the same pixels, but no fewer inches than the default's (the text would crowd) nor 80 dpi (too small)
+            grow = max(1.0, 13.0 / self.width, 5.2 / self.height)
+            plotting.explorer_figure(self.result, self.width * grow, self.height * grow, max(self.dpi / grow, 80.0)
+                                     ).savefig(buffer, format="png", dpi="figure")  # its pixels, whatever savefig.dpi
             data = dict(data, **{"image/png": base64.b64encode(buffer.getvalue()).decode("ascii")})
         data = dict(data, **{"text/plain": self.status_line})
         return (data, bundle[1]) if isinstance(bundle, tuple) else data

@@ -152,7 +152,7 @@ def lesson_figures(result, dpi: int = 100):
     return fig_tracking, fig_parameters
 
 
-def explorer_figure(result, width: float = 13.0, height: float = 7.2, dpi: float = 80):
+def explorer_figure(result, width: float = 13.0, height: float = 5.2, dpi: float = 80):
     """The explorer's six panels for ``result`` as one :class:`~matplotlib.figure.Figure` (not registered with pyplot).
 
     Tracking, estimates, control (top row); ``V``, the mixed term, ``||e||`` (bottom row). Each legend sits
@@ -175,8 +175,8 @@ def explorer_figure(result, width: float = 13.0, height: float = 7.2, dpi: float
         for k, (plant, model) in enumerate(zip(axes[0].lines[::2], axes[0].lines[1::2])):
             plant.set_label(f"$x_{k + 1}$")
             model.set_label(f"$x_{{m{k + 1}}}$")
-        axes[1].set_ylabel("estimate (parameter units)")
-        axes[4].set_ylabel("mixed term (energy units / s)", color="k")
+        axes[1].set_ylabel(r"$\hat\theta$ (parameter units)")  # the live panels' words, short enough for 5.2 in
+        axes[4].set_ylabel("rate (energy units / s)", color="k")
         axes[4].lines[0].set_label("mixed term (0 with the right sign)")
         inside = slice(0, max(result.t.size - 1, 1)) if stop is not None else slice(None)
         for ax in axes:
