@@ -354,6 +354,62 @@ def test_three_laws_and_the_explorer():
     assert "Nussbaum" in lines[0] and "stopped" in explorer.status_line
 
 
+
+def test_zeros_of_N_are_the_odd_multiples_of_half_pi():
+    np.testing.assert_allclose(nb.zeros_of_N(0.0, 8.0), [np.pi / 2, 3 * np.pi / 2, 5 * np.pi / 2], rtol=1e-15)
+    np.testing.assert_allclose(nb.zeros_of_N(-2.0, 2.0), [-np.pi / 2, np.pi / 2], rtol=1e-15)
+    assert nb.zeros_of_N(0.0, 1.0).size == 0, "no zero of cos kappa below pi/2"
+    zeros = nb.zeros_of_N(0.0, 20.0)
+    assert np.max(np.abs(nb.function()(zeros))) < 1e-12, "N vanishes there"
+    assert nb.sign_changes_between(0.0, 20.0) == zeros.size, "each zero is one sign change"
+    with pytest.raises(ml.MRACInputError, match="kappa_low"):
+        nb.zeros_of_N("low", 1.0)
+
+
+def test_start_sweep_runs_both_laws_from_each_start():
+    sweep = nb.start_sweep(2.0, starts=[0.01, 1.0], kappa_starts=[0.0, 4.5, 4.75])
+    assert isinstance(sweep, nb.StartSweep) and sweep.b_p == 2.0
+    assert set(sweep.runs) == {"right", "nussbaum"} and all(len(r) == 2 for r in sweep.runs.values())
+    assert sweep.runs["right"][1].spec.sign_b == 1.0 and sweep.runs["nussbaum"][1].spec.nussbaum is not None
+    np.testing.assert_allclose(sweep.peaks["nussbaum"][1], np.abs(nb.regulation(2.0, "nussbaum").x).max())
+    assert sweep.kappa_runs[0].spec.nussbaum.kappa0 == 0.0 and sweep.kappa_runs[2].spec.nussbaum.kappa0 == 4.75
+    peaks = sweep.kappa_peaks
+    assert peaks[1] <= 1.01 and peaks[2] > 15, f"a kappa_0 past 3 pi/2 starts in a lobe of the wrong sign: {peaks}"
+
+
+def test_the_sweep_and_noise_figures_draw_what_they_say():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweep = nb.start_sweep(2.0, starts=[0.1, 1.0, 3.0], kappa_starts=[0.0, 2.0, 5.0])
+    fig, (ax_s, ax_k) = plt.subplots(1, 2)
+    nb.plot_start_sweep(ax_s, ax_k, sweep)
+    assert [line.get_label() for line in ax_s.get_lines()] == ["right sign", "Nussbaum", "peak = start"]
+    assert ax_s.get_xlabel() and ax_s.get_ylabel() and ax_k.get_xlabel() and ax_s.get_legend() is not None
+    dotted = [line for line in ax_k.get_lines() if line.get_linestyle() == ":"]
+    assert len(dotted) == 2, "the zeros pi/2 and 3 pi/2 of N between kappa_0 = 0 and 5 are dotted"
+    plt.close(fig)
+    noise = nb.measurement_noise(0.2, seed=1)
+    runs = {"right sign": nb.regulation(2.0, "right", noise=noise, t_final=5.0),
+            "Nussbaum": nb.regulation(2.0, "nussbaum", noise=noise, t_final=5.0)}
+    fig, (ax_x, ax_k) = plt.subplots(1, 2)
+    nb.plot_noisy_runs(ax_x, ax_k, runs)
+    assert [line.get_label() for line in ax_x.get_lines()] == ["right sign", "Nussbaum"]
+    kappa_line = ax_k.get_lines()[0]
+    np.testing.assert_allclose(kappa_line.get_ydata(), runs["Nussbaum"].kappa[::40])
+    assert ax_x.get_yscale() == "log" and "(s)" in ax_x.get_xlabel() and ax_k.get_ylabel()
+    plt.close(fig)
+
+
+def test_plot_runs_ends_a_curve_below_its_floor():
+    values = np.array([1.0, -1e-3, 1e-12, 0.0])
+    shown = nb._above(values, 1e-10)
+    np.testing.assert_array_equal(shown[:2], [1.0, 1e-3])
+    assert np.isnan(shown[2:]).all(), "below the floor a curve ends instead of running along the axis"
+
+
 # --- issue 21, class 7: the constructor and the solver --------------------------------------------------------
 
 def test_the_constructor_refuses_an_unknown_keyword_with_a_suggestion():

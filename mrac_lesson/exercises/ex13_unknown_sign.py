@@ -46,9 +46,9 @@ def _nussbaum():
 
 # -- 1. apply: which are Nussbaum functions? ------------------------------------------------------------------
 def _letters(answer) -> set:
-    """The letters of an answer: a set or list of letters, or text such as "A, D" or "AD"."""
+    """The letters of an answer: a set or list of letters, or text such as "A, D", "A and D" or "AD"."""
     if isinstance(answer, str):
-        words = re.findall(r"[A-Za-z]+", answer)
+        words = [w for w in re.findall(r"[A-Za-z]+", answer) if w.lower() not in ("and", "or")]
         if len(words) == 1 and len(words[0]) > 1 and set(words[0].upper()) <= set(CANDIDATES):
             words = list(words[0])
     elif isinstance(answer, (set, frozenset, list, tuple)):
@@ -75,21 +75,25 @@ def _check_functions(answer):
     chosen, right = _letters(answer), nussbaum_letters()
     if chosen == right:
         return True, (f"{' and '.join(sorted(right))}: their running averages swing to both +inf and -inf. B's "
-                      "integral swings too, but its average stays near [-1, 1], and the term -a_1 kappa outgrows it.")
+                      "integral swings too, but its average stays near [-1, 1], and on a plant with -a_1 > |b_p| the "
+                      "term -a_1 kappa of step 3 outgrows it.")
+    if not chosen:
+        return False, ("you chose none, but kappa^2 cos kappa of section 2 has relatives among the five: work out "
+                       "each integral and ask whether its average reaches every height, above and below")
     if "B" in chosen:
         return False, ("B, kappa cos kappa: its integral kappa sin kappa + cos kappa - 1 does swing both ways, but "
-                       "only as fast as kappa; its average stays between about -1 and 1, and the term -a_1 kappa in V "
-                       "grows as fast. Try nussbaum.check_nussbaum on it")
+                       "only as fast as kappa; its average stays between about -1 and 1, and on a plant with -a_1 > |b_p| "
+                       "the term -a_1 kappa of step 3 outgrows it. Try nussbaum.check_nussbaum on it")
     if "C" in chosen:
         return False, ("C, kappa^2 (1 + cos kappa), is never negative: its integral only grows, so b_p times it "
                        "heads to -inf for one sign of b_p only")
     if "E" in chosen:
         return False, "E, sin kappa: its integral 1 - cos kappa stays between 0 and 2, and its average tends to 0"
     if "A" not in chosen:
-        return False, ("A, kappa^2 sin kappa, is one: its integral is -kappa^2 cos kappa + 2 kappa sin kappa "
-                       "+ 2 cos kappa - 2, whose average, about -kappa cos kappa, swings both ways")
-    return False, ("D, kappa^3 cos kappa, is one: its average grows like kappa^2 sin kappa, swinging both ways "
-                   "faster than kappa^2 cos kappa's")
+        return False, ("one is missing. Look again at A, kappa^2 sin kappa: its integral is -kappa^2 cos kappa "
+                       "+ 2 kappa sin kappa + 2 cos kappa - 2. What does that divided by kappa do?")
+    return False, ("one is missing. Look again at D, kappa^3 cos kappa: its integral begins kappa^3 sin kappa "
+                   "+ 3 kappa^2 cos kappa. What does that divided by kappa do?")
 
 
 def solve_nussbaum_functions():
@@ -122,12 +126,18 @@ def search_sign_changes() -> int:
     return nb.sign_changes_along(res)
 
 
+_COUNT_WORDS = {"zero": 0, "none": 0, "one": 1, "once": 1, "two": 2, "twice": 2, "three": 3, "four": 4, "five": 5}
+
+
 def _check_search(answer):
     if isinstance(answer, (bool, np.bool_)):
         return False, "give the number of sign changes as a whole number, not True/False"
-    value, problem = _as_number(answer, "the number of sign changes")
+    if isinstance(answer, str) and answer.strip().lower() in _COUNT_WORDS:
+        answer = _COUNT_WORDS[answer.strip().lower()]
+    value, problem = _as_number(answer, "the number of sign changes", parse_text=True)
     if problem:
-        return False, problem
+        return False, ("give the number of sign changes as one whole number, for instance 2"
+                       if isinstance(answer, str) else problem)
     if value < 0 or value != round(value):
         return False, f"a number of sign changes is a whole number, 0 or more; got {value:g}"
     right = search_sign_changes()
@@ -170,12 +180,25 @@ register(Exercise(
 _SIGN_WORDS = {"+1": 1, "+": 1, "1": 1, "positive": 1, "-1": -1, "-": -1, "negative": -1}
 
 
+def _sign_word(text: str):
+    """+1 or -1 for a sign written as text ("+1", "positive", "b_p > 0", ">0"), else None."""
+    word = re.sub(r"\s+", "", text.lower())
+    word = re.sub(r"^(b_?p|sgnb_?p|sign|sgn)", "", word)
+    return {">0": 1, "<0": -1, "=+1": 1, "=1": 1, "=-1": -1}.get(word, _SIGN_WORDS.get(word))
+
+
+def _step_letter(text: str):
+    """The letter of a step written as "c", "c)", "(c)" or "step c", else None."""
+    word = re.sub(r"^step\s*", "", text.strip().lower()).strip("()").strip()
+    return word if word in STEPS else None
+
+
 def _sign_and_step(answer):
     if not isinstance(answer, (tuple, list)) or len(answer) != 2:
         raise ValueError("give two things, the sign of b_p and the step's letter, for instance (-1, \"a\")")
     sign, step = answer
     if isinstance(sign, str):
-        sign = _SIGN_WORDS.get(sign.strip().lower())
+        sign = _sign_word(sign)
     elif isinstance(sign, (int, float, np.integer, np.floating)) and not isinstance(sign, (bool, np.bool_)) \
             and float(sign) in (1.0, -1.0):
         sign = int(sign)
@@ -183,9 +206,10 @@ def _sign_and_step(answer):
         sign = None
     if sign is None:
         raise ValueError("the sign of b_p is +1 or -1")
-    if not isinstance(step, str) or step.strip().lower().strip(")") not in STEPS:
-        raise ValueError(f"the step is one of the letters {', '.join(STEPS)}")
-    return sign, step.strip().lower().strip(")")
+    letter = _step_letter(step) if isinstance(step, str) else None
+    if letter is None:
+        raise ValueError(f"the step is one of the letters {', '.join(STEPS)} (steps 1 to 4 of section 3)")
+    return sign, letter
 
 
 @lru_cache(maxsize=None)
@@ -201,12 +225,14 @@ def _check_one_sided(answer):
     sign, step = _sign_and_step(answer)
     right = breaking_sign()
     if sign != right:
-        return False, ("with b_p < 0, b_p times an integral that grows without bound above heads to -inf: the "
-                       "contradiction still comes, and kappa stays bounded. Which sign makes b_p int N >= -b_p c?")
+        return False, ("with b_p < 0, b_p times an average that climbs to +inf still heads to -inf: the "
+                       "contradiction of step 3 still comes, and kappa stays bounded. Which sign makes "
+                       "b_p int N >= -b_p c?")
     if step == "c":
-        return True, ("b_p > 0, step c: b_p int N >= -b_p c, so the bracket of step b no longer reaches -inf and "
-                      "nothing stops kappa growing (with N = kappa^2 and b_p > 0 the run escapes). For b_p < 0 "
-                      "the argument holds: a one-sided N is a law with a fixed sign")
+        return True, ("b_p > 0, step c: b_p int N >= -b_p c, so the bracket of step 2 no longer reaches -inf and "
+                      "nothing stops kappa growing (with N = kappa^2 and b_p > 0 the run escapes). For b_p < 0, "
+                      "b_p times the average still reaches -inf and the argument holds: a one-sided N is a law "
+                      "with a fixed sign")
     if step == "a":
         return False, "V = x^2/2 >= 0 whatever N is: step a cannot break"
     if step == "b":
@@ -223,16 +249,16 @@ def solve_one_sided_integral():
     escaped = [b_p for b_p in (2.0, -2.0)
                if nussbaum.regulation(b_p, "nussbaum", function_name="kappa^2", t_final=5.0).diverged]
     sign = int(np.sign(escaped[0]))
-    return (sign, "c")  # the bracket of step b stays >= -b_p c - a_1 (kappa - kappa0): kappa is not forced to stop
+    return (sign, "c")  # the bracket of step 2 stays >= -b_p c - a_1 (kappa - kappa0): kappa is not forced to stop
 
 
 register(Exercise(
     name="one_sided_integral",
     notebook=NOTEBOOK,
     level="analyse",
-    prompt=("if int_0^kappa N >= -c for every kappa (bounded below), for which sign of b_p can the argument of "
-            "section 3 break, and at which step (a: V >= 0, b: V(t) as a function of kappa, c: kappa bounded, "
-            "d: x -> 0)? Give (sign, letter)"),
+    prompt=("if int_0^kappa N >= -c for every kappa (bounded below) while its average still climbs to +inf, as "
+            "for N = kappa^2, for which sign of b_p can the argument of section 3 break, and at which step first "
+            "(a: V >= 0, b: V(t) as a function of kappa, c: kappa bounded, d: x -> 0)? Give (sign, letter)"),
     checker=_check_one_sided,
     wrong_answers=((-1, "c"), (1, "a"), (1, "b"), (1, "d")),
     hint='give (sign of b_p, letter of the step), for instance (-1, "a")',

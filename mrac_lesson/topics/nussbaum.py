@@ -17,8 +17,9 @@ This module holds what ``13_unknown_sign`` calls:
   (:func:`regulation`): the lesson's law with the right or the wrong sign (for ``n = 1``, ``r = 0`` and
   ``P = 1`` it is ``u = theta_hat x``, ``theta_hat_dot = -s_b gamma x^2``) and the Nussbaum law
   ``u = N(kappa) x``, ``kappa_dot = gamma x^2``; and the three on the lesson's example (:func:`three_laws`);
-* band-limited measurement noise (:func:`measurement_noise`), the figures of the notebook and a small
-  explorer of the three laws (:func:`law_explorer`).
+* the peaks over starts ``x(0)`` and ``kappa_0`` (:func:`start_sweep`), band-limited measurement noise
+  (:func:`measurement_noise`), the figures of the notebook and a small explorer of the three laws
+  (:func:`law_explorer`).
 
 ``kappa`` is the Nussbaum gain's state (often written ``k`` elsewhere; here ``k`` is kept for ``k_p``) and
 ``gamma`` its rate.
@@ -37,8 +38,9 @@ from ..core.validation import as_finite_scalar, as_positive_scalar, short_repr
 
 __all__ = ["FUNCTIONS", "LAWS", "function", "running_integral", "running_average", "NussbaumCheck",
            "check_nussbaum", "sign_changes", "sign_changes_between", "sign_changes_along", "regulation_spec",
-           "regulation", "applied_gain", "three_laws", "window_peaks", "measurement_noise", "plot_function",
-           "plot_runs", "plot_error_norms", "law_explorer", "Nussbaum", "NUSSBAUM_FUNCTIONS"]
+           "regulation", "applied_gain", "three_laws", "window_peaks", "measurement_noise", "StartSweep",
+           "start_sweep", "zeros_of_N", "plot_function", "plot_runs", "plot_start_sweep", "plot_noisy_runs",
+           "plot_error_norms", "law_explorer", "Nussbaum", "NUSSBAUM_FUNCTIONS"]
 
 #: The functions the law can use, by name (:data:`~mrac_lesson.spec.NUSSBAUM_FUNCTIONS`), as numpy functions.
 FUNCTIONS = {
@@ -262,6 +264,49 @@ def measurement_noise(rms: float, seed: int = 0, f_low: float = 0.5, f_high: flo
     return nu
 
 
+@dataclass(frozen=True)
+class StartSweep:
+    """Peak ``|x|`` of the scalar regulation runs over starts (:func:`start_sweep`'s answer).
+
+    ``starts``: the values of ``x(0)`` (with ``kappa_0 = 0``); ``runs[law]`` the runs of the laws ``"right"`` and
+    ``"nussbaum"`` from them and ``peaks[law]`` their peak ``|x|``. ``kappa_starts``: the values of ``kappa_0``
+    (with ``x(0) = 1``), ``kappa_runs`` the Nussbaum runs from them and ``kappa_peaks`` their peaks.
+    """
+
+    b_p: float
+    starts: np.ndarray
+    runs: dict
+    kappa_starts: np.ndarray
+    kappa_runs: tuple
+
+    @property
+    def peaks(self) -> dict:
+        return {law: np.array([np.abs(res.x).max() for res in runs]) for law, runs in self.runs.items()}
+
+    @property
+    def kappa_peaks(self) -> np.ndarray:
+        return np.array([np.abs(res.x).max() for res in self.kappa_runs])
+
+
+def start_sweep(b_p: float = 2.0, starts=None, kappa_starts=None) -> StartSweep:
+    """Run the right-sign and the Nussbaum regulation laws from each start ``x(0)`` (default 16 values from 0.01
+    to 20, log-spaced; ``kappa_0 = 0``) and the Nussbaum law from each ``kappa_0`` (default 0 ... 8 in steps of
+    0.25; ``x(0) = 1``), on ``x_dot = x + b_p u``."""
+    starts = np.logspace(-2, np.log10(20.0), 16) if starts is None else np.asarray(starts, dtype=float)
+    kappa_starts = np.linspace(0.0, 8.0, 33) if kappa_starts is None else np.asarray(kappa_starts, dtype=float)
+    runs = {law: tuple(regulation(b_p, law, x0=float(x0)) for x0 in starts) for law in ("right", "nussbaum")}
+    kappa_runs = tuple(regulation(b_p, "nussbaum", kappa0=float(k0)) for k0 in kappa_starts)
+    return StartSweep(float(b_p), starts, runs, kappa_starts, kappa_runs)
+
+
+def zeros_of_N(kappa_low: float, kappa_high: float) -> np.ndarray:
+    """The zeros of ``N(kappa) = kappa^2 cos kappa`` other than 0 (the odd multiples of ``pi/2``) in
+    ``[kappa_low, kappa_high]``."""
+    low, high = as_finite_scalar(kappa_low, "kappa_low"), as_finite_scalar(kappa_high, "kappa_high")
+    j = np.arange(np.ceil(low / np.pi - 0.5), np.floor(high / np.pi - 0.5) + 1)
+    return (2 * j + 1) * np.pi / 2
+
+
 # --- figures -------------------------------------------------------------------------------------------------
 
 def plot_function(ax_N, ax_average, name="kappa^2 cos kappa", kappa_max: float = 30.0):
@@ -282,16 +327,24 @@ def _clipped(values, floor=1e-12):
     return np.maximum(np.abs(values), floor)
 
 
+def _above(values, floor):
+    """``|values|``, with the samples below ``floor`` left out (NaN): a curve that falls below the floor ends
+    there, instead of running along the axis where it would hide another."""
+    magnitude = np.abs(np.asarray(values, dtype=float))
+    return np.where(magnitude >= floor, magnitude, np.nan)
+
+
 def plot_runs(ax_x, ax_right, runs: dict, right: str = "gain", every: int = 1, floor: float = 1e-10):
-    """Scalar regulation runs by label: ``|x(t)|`` (log scale, from ``floor``) on ``ax_x``; on ``ax_right`` the
-    applied gain ``u/x`` (``right="gain"``) or ``|u(t)|`` on a log scale (``right="u"``). A run that stopped is
-    drawn up to its stop, marked with an x. The legend goes outside, on the right."""
+    """Scalar regulation runs by label: ``|x(t)|`` (log scale, down to ``floor``, where a curve that falls
+    below it ends) on ``ax_x``; on ``ax_right`` the applied gain ``u/x`` (``right="gain"``) or ``|u(t)|`` on a log
+    scale (``right="u"``). A run that stopped is drawn up to its stop, marked with an x. The legend goes
+    outside, on the right."""
     for i, (label, res) in enumerate(runs.items()):
         colour = f"C{i}"
         t, x = res.t[::every], res.x[::every, 0]
-        ax_x.semilogy(t, _clipped(x, floor), color=colour, label=label)
+        ax_x.semilogy(t, _above(x, floor), color=colour, label=label)
         if right == "u":
-            ax_right.semilogy(t, _clipped(res.u[::every], floor), color=colour, label=label)
+            ax_right.semilogy(t, _above(res.u[::every], floor), color=colour, label=label)
         else:
             ax_right.plot(t, applied_gain(res)[::every], color=colour, label=label)
         if not res.success and res.t_stop is not None:
@@ -304,6 +357,38 @@ def plot_runs(ax_x, ax_right, runs: dict, right: str = "gain", every: int = 1, f
         ax_right.axhline(0.0, color="k", lw=1)
         ax_right.set(xlabel="time t (s)", ylabel=r"gain $u/x$ (input per state unit)", title="The gain applied")
     ax_right.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+
+
+def plot_start_sweep(ax_x0, ax_kappa0, sweep: StartSweep):
+    """:func:`start_sweep`'s peaks: over ``x(0)`` for both laws on ``ax_x0`` (log-log, with the line
+    peak = start), over ``kappa_0`` for the Nussbaum law on ``ax_kappa0`` (with the zeros of ``N`` dotted)."""
+    peaks = sweep.peaks
+    ax_x0.loglog(sweep.starts, peaks["right"], "o-", color="C0", label="right sign")
+    ax_x0.loglog(sweep.starts, peaks["nussbaum"], "s-", color="C2", label="Nussbaum")
+    ax_x0.loglog(sweep.starts, sweep.starts, "k:", lw=1.5, label="peak = start")
+    ax_x0.set(xlabel=r"start $x(0)$ (state units)", ylabel=r"peak $|x|$ (state units)", title=r"$\kappa_0=0$")
+    ax_x0.legend(loc="upper left")
+    ax_kappa0.semilogy(sweep.kappa_starts, sweep.kappa_peaks, "s-", color="C2")
+    for zero in zeros_of_N(sweep.kappa_starts.min(), sweep.kappa_starts.max()):
+        ax_kappa0.axvline(zero, color="k", ls=":", lw=1.5)
+    ax_kappa0.set(xlabel=r"start $\kappa_0$ (dimensionless)", ylabel=r"peak $|x|$ (state units)",
+                  title=r"$x(0)=1$; dotted: zeros of $N$")
+
+
+def plot_noisy_runs(ax_x, ax_kappa, runs: dict, seconds: float = 1.0, every: int = 40):
+    """Runs under measurement noise, by label: on ``ax_x`` the largest ``|x|`` of each stretch of ``seconds``
+    (:func:`window_peaks`, log scale), on ``ax_kappa`` ``kappa(t)`` of the Nussbaum run among them (every
+    ``every``-th sample) with the zeros of ``N`` it passes dotted."""
+    for i, (label, res) in enumerate(runs.items()):
+        ax_x.semilogy(*window_peaks(res, seconds), color=f"C{i}", label=label)
+        if res.spec.nussbaum is not None:
+            ax_kappa.plot(res.t[::every], res.kappa[::every], color=f"C{i}")
+            for zero in zeros_of_N(res.kappa.min(), res.kappa.max()):
+                ax_kappa.axhline(zero, color="k", ls=":", lw=1.5)
+    ax_x.set(xlabel="time t (s)", ylabel=rf"largest $|x|$ per {seconds:g} s (state units)")
+    ax_x.legend(loc="upper right")
+    ax_kappa.set(xlabel="time t (s)", ylabel=r"$\kappa$ (dimensionless)",
+                 title=r"Nussbaum $\kappa(t)$; dotted: zeros of $N$")
 
 
 def plot_error_norms(ax, runs: dict, title: str = ""):
@@ -344,7 +429,7 @@ def law_explorer(spec: LoopSpec | None = None, gamma: float = 1.0):
     style = {"description_width": "5em"}
     start = min(EXPLORER_BP, key=lambda v: abs(v - base.b_p))
     controls = {
-        "choice": widgets.ToggleButtons(options=SIGN_CHOICES, value=1.0, description="s_b (law)",
+        "choice": widgets.ToggleButtons(options=SIGN_CHOICES, value=1.0, description="ŝ_b (law)",
                                         style=dict(style, button_width="auto")),
         "b_p": widgets.SelectionSlider(options=EXPLORER_BP, value=start, description="b_p (plant)", style=style,
                                        continuous_update=False, layout=widgets.Layout(width="28em")),
