@@ -88,7 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
                 epilog=f"To copy the notebook suite into a folder of your own: {PROG} notebooks DEST "
                        f"(see {PROG} notebooks --help).")
     out = p.add_argument_group("output")
-    out.add_argument("--csv", metavar="PATH", default="mrac_lesson.csv", help="CSV file (default: %(default)s)")
+    out.add_argument("--csv", metavar="PATH", default="mrac_lesson.csv",
+                     help="CSV file, or - for standard output (the other lines then go to stderr; default: %(default)s)")
     out.add_argument("--plots", metavar="DIR", default=".", help="folder for the two PNG figures (default: .)")
     out.add_argument("--no-plots", action="store_true", default=False, help="do not write the figures")
     settings = p.add_argument_group("settings (the names of LoopSpec; defaults: the lesson's example)")
@@ -122,13 +123,14 @@ def _fail(message: str) -> int:
     return EXIT_BAD_INPUT
 
 
-def _say(text: str) -> None:
-    """Print a line on stdout, at once. When the reader has closed the pipe (``| head -1``), the rest of the
-    output is dropped and the command goes on to its end and its own exit status (:func:`_drop_stdout`)."""
+def _say(text: str, stream=None) -> None:
+    """Print a line on stdout (or ``stream``), at once. When the reader has closed the pipe (``| head -1``), the
+    rest of the output is dropped and the command goes on to its end and its own exit status (:func:`_drop_stdout`)."""
     try:
-        print(text, flush=True)
+        print(text, flush=True, file=stream)
     except BrokenPipeError:
-        _drop_stdout()
+        if stream is None:
+            _drop_stdout()
 
 
 def _drop_stdout() -> None:
@@ -256,7 +258,8 @@ def _main(argv) -> int:
 
 
 #: The classroom's commands (``mrac-lesson COMMAND ...``), each the ``main`` of a module of mrac_lesson.classroom.
-_CLASSROOM_COMMANDS = {"reading-copy": "reading_copy", "course": "course"}
+_CLASSROOM_COMMANDS = {"reading-copy": "reading_copy", "course": "course", "warm-cache": "warm_cache",
+                       "hub-config": "hub_config"}
 
 
 def _simulate_main(argv) -> int:
@@ -279,12 +282,16 @@ def _simulate_main(argv) -> int:
     except MRACInputError as exc:
         return _fail(str(exc))
 
-    _say(result.summary())
+    # the CSV on standard output (--csv -): the other lines go to stderr, so that stdout is the CSV alone
+    to_stdout = str(csv_path) in ("-", "/dev/stdout")
+    say = (lambda text: _say(text, sys.stderr)) if to_stdout else _say
+    say(result.summary())
     try:
         result.to_csv(csv_path)
     except OSError as exc:
-        return _fail(f"cannot write the CSV to '{csv_path}': {exc.strerror or exc}")
-    _say(f"CSV: {csv_path.resolve()}")
+        return _fail(f"cannot write the CSV to '{'standard output' if to_stdout else csv_path}': "
+                     f"{exc.strerror or exc}")
+    say(f"CSV: {'standard output' if to_stdout else csv_path.resolve()}")
     if not no_plots:
         from .widgets.plotting import lesson_figures
 
@@ -294,7 +301,7 @@ def _simulate_main(argv) -> int:
                 path = plots_dir / f"mrac_lesson_{name}.png"
                 with atomic_output(path, "wb") as fh:
                     fig.savefig(fh, format="png")
-                _say(f"Figure: {path.resolve()}")
+                say(f"Figure: {path.resolve()}")
         except OSError as exc:
             return _fail(f"cannot write the figures to '{plots_dir}': {exc.strerror or exc}")
         except (ValueError, OverflowError) as exc:  # values matplotlib cannot place on an axis

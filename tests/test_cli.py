@@ -45,6 +45,19 @@ def test_default_run_prints_lesson_numbers_and_writes_outputs(tmp_path, capsys):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_csv_on_stdout_is_the_csv_alone_and_the_other_lines_go_to_stderr(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code = main(["--csv", "-", "--plots", str(tmp_path / "figs")])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    lines = captured.out.splitlines()
+    assert lines[0] == "t,x1,x2,xm1,xm2,e1,e2,theta_x1,theta_x2,theta_r,u" and len(lines) == LESSON_SAMPLES + 1, \
+        "stdout should hold the CSV alone: its header and one row per sample"
+    assert f"Final tracking-error norm: {LESSON_FINAL_ERROR_NORM}" in captured.err
+    assert "CSV: standard output" in captured.err and "Figure: " in captured.err, captured.err
+    assert not (tmp_path / "-").exists(), "no file named '-'"
+
+
 def test_diverged_run_exits_1_and_keeps_csv(tmp_path, capsys):
     csv = tmp_path / "wrong.csv"
     code = main(["--sign-b", "-1", "--csv", str(csv), "--no-plots"])

@@ -267,3 +267,22 @@ def test_an_empty_dest_is_bad_input_not_the_current_folder(suite, tmp_path, caps
         code, _, err = run(argv, capsys)
         assert code == EXIT_BAD_INPUT and "empty" in err, (argv, err)
     assert not (tmp_path / "00_index.ipynb").exists()
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX permissions")
+def test_a_new_dest_is_private_and_an_existing_one_keeps_its_mode(suite, tmp_path, capsys):
+    old_umask = os.umask(0)  # the most permissive umask: the copy itself must make DEST private
+    try:
+        dest = tmp_path / "home" / "mrac-lesson"
+        code, _, err = run(["notebooks", str(dest)], capsys)
+        assert code == EXIT_OK, err
+        assert stat.S_IMODE(dest.stat().st_mode) == 0o700, "a DEST the copy makes should be the student's alone (0700)"
+        assert stat.S_IMODE(dest.parent.stat().st_mode) == 0o777, "the folders above DEST are made as usual"
+        shared = tmp_path / "shared-on-purpose"
+        shared.mkdir()
+        shared.chmod(0o755)
+        code, _, err = run(["notebooks", str(shared)], capsys)
+        assert code == EXIT_OK, err
+        assert stat.S_IMODE(shared.stat().st_mode) == 0o755, "an existing DEST should keep the mode its owner gave it"
+    finally:
+        os.umask(old_umask)

@@ -26,6 +26,7 @@ which must run uncached with exactly one warning.
 from __future__ import annotations
 
 import os
+import shutil
 import stat
 import subprocess
 import sys
@@ -130,7 +131,8 @@ def test_readonly_install_caches_in_per_user_temp_folder(ro_install):
     _check_child(proc, fields, ro_install)
     assert "Warning" not in proc.stderr, proc.stderr
     assert fields["CACHE"] == "True"
-    assert fields["CACHE_DIR"] == str(fallback)
+    keyed = Path(fields["CACHE_DIR"])  # the kernels' own folder, named by their key, in the per-user fallback
+    assert keyed.parent == fallback and keyed.name.startswith("mrac_lesson-"), fields["CACHE_DIR"]
     assert stat.S_IMODE(fallback.stat().st_mode) == 0o700
     assert fallback.stat().st_uid == ro_install["uid"]
     assert "[cache] data saved to" in proc.stdout and str(fallback) in proc.stdout, proc.stdout
@@ -143,7 +145,7 @@ def test_readonly_install_caches_in_per_user_temp_folder(ro_install):
                                      doing="loading the kernels the first run compiled")
     _check_child(proc, fields, ro_install)
     assert "Warning" not in proc.stderr, proc.stderr
-    assert fields["CACHE_DIR"] == str(fallback)
+    assert fields["CACHE_DIR"] == str(keyed)
     assert "[cache] data loaded from" in proc.stdout, proc.stdout
     assert "[cache] data saved to" not in proc.stdout, proc.stdout
 
@@ -166,16 +168,22 @@ def test_nothing_writable_runs_uncached_with_one_warning(ro_install):
 
 # In-process checks of the decision itself: fast, and they run without root.
 
+KEY = "0123456789abcdef"
+LEAF = numba_cache.leaf_name(KEY)
+
+
 def test_writable_numba_cache_dir_is_kept(tmp_path):
-    choice = numba_cache.choose(environ={"NUMBA_CACHE_DIR": str(tmp_path / "c")}, package_dir=str(tmp_path))
-    assert choice == numba_cache.Choice(True, None, str(tmp_path / "c"), None)
+    choice = numba_cache.choose(environ={"NUMBA_CACHE_DIR": str(tmp_path / "c")}, package_dir=str(tmp_path),
+                                key=KEY, shared=None)
+    assert choice == numba_cache.Choice(True, str(tmp_path / "c" / LEAF), str(tmp_path / "c" / LEAF), None)
 
 
-def test_writable_package_folder_leaves_numba_alone(tmp_path):
+def test_writable_package_folder_is_the_root(tmp_path):
     pkg = tmp_path / "pkg"
     pkg.mkdir()
-    choice = numba_cache.choose(environ={}, package_dir=str(pkg))
-    assert choice == numba_cache.Choice(True, None, str(pkg / "__pycache__"), None)
+    choice = numba_cache.choose(environ={}, package_dir=str(pkg), key=KEY, shared=None)
+    where = str(pkg / "__pycache__" / LEAF)
+    assert choice == numba_cache.Choice(True, where, where, None)
 
 
 def _unwritable(*paths):
@@ -191,22 +199,26 @@ def test_fallback_order_user_cache_then_temp(tmp_path, monkeypatch):
         d.mkdir()
     in_tree = pkg / "__pycache__"
     user = xdg / "mrac_lesson" / "numba"
-    monkeypatch.setattr(numba_cache, "is_writable_dir", _unwritable(in_tree))
-    choice = numba_cache.choose(environ={"XDG_CACHE_HOME": str(xdg)}, package_dir=str(pkg), tempdir=str(tmp))
-    assert choice == numba_cache.Choice(True, str(user), str(user), None)
+    in_tree_leaf, user_leaf = in_tree / LEAF, user / LEAF
+    keyed = dict(key=KEY, shared=None)
+    monkeypatch.setattr(numba_cache, "is_writable_dir", _unwritable(in_tree_leaf))
+    choice = numba_cache.choose(environ={"XDG_CACHE_HOME": str(xdg)}, package_dir=str(pkg), tempdir=str(tmp), **keyed)
+    assert choice == numba_cache.Choice(True, str(user_leaf), str(user_leaf), None)
 
-    monkeypatch.setattr(numba_cache, "is_writable_dir", _unwritable(in_tree, user, "/ro"))
+    monkeypatch.setattr(numba_cache, "is_writable_dir", _unwritable(in_tree_leaf, user_leaf, f"/ro/{LEAF}"))
     choice = numba_cache.choose(environ={"XDG_CACHE_HOME": str(xdg), "NUMBA_CACHE_DIR": "/ro"},
-                                package_dir=str(pkg), tempdir=str(tmp))
-    temp = tmp / f"mrac_lesson-numba-{numba_cache._user_tag()}"
-    assert choice.cache and choice.set_dir == choice.location == str(temp)
+                                package_dir=str(pkg), tempdir=str(tmp), **keyed)
+    temps = [p for p in tmp.iterdir() if p.name.startswith("mrac_lesson-numba-")]
+    assert len(temps) == 1, f"one per-user folder in the temporary folder: {temps}"
+    temp = temps[0]
+    assert choice.cache and choice.set_dir == choice.location == str(temp / LEAF)
     assert "NUMBA_CACHE_DIR='/ro' is not writable" in choice.warning and str(temp) in choice.warning
     if hasattr(os, "getuid"):
         assert stat.S_IMODE(temp.stat().st_mode) == 0o700
 
-    temp.rmdir()
-    monkeypatch.setattr(numba_cache, "is_writable_dir", _unwritable(in_tree, user, temp))
-    choice = numba_cache.choose(environ={"XDG_CACHE_HOME": str(xdg)}, package_dir=str(pkg), tempdir=str(tmp))
+    shutil.rmtree(temp)
+    monkeypatch.setattr(numba_cache, "is_writable_dir", _unwritable(in_tree_leaf, user_leaf, temp / LEAF))
+    choice = numba_cache.choose(environ={"XDG_CACHE_HOME": str(xdg)}, package_dir=str(pkg), tempdir=str(tmp), **keyed)
     assert not choice.cache and choice.set_dir is None and choice.location is None
     assert "will not be cached" in choice.warning
     assert all(repr(str(p)) in choice.warning for p in (in_tree, user, temp))
@@ -242,7 +254,7 @@ def test_numba_already_imported_sets_config_not_environment(monkeypatch, tmp_pat
                         lambda configured=None, **_: numba_cache.Choice(True, str(target), str(target), None))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        choice = numba_cache._configure()
+        choice = numba_cache._configure(KEY)
     assert choice.set_dir == str(target)
     assert config.CACHE_DIR == str(target)
     assert "NUMBA_CACHE_DIR" not in os.environ

@@ -21,7 +21,9 @@ of every file as it was copied. Copying again
 
 Every file is written whole or not at all (a temporary file in its folder,
 renamed into place), the manifest last; a symlink at a target is replaced by a
-file, never followed out of ``DEST``. Files are written with the permissions a
+file, never followed out of ``DEST``. A ``DEST`` the copy makes is made with mode
+0700 (the student's own work: on a shared hub no other account can read or change
+it); an existing one keeps its mode. Files are written with the permissions a
 new file gets (``0666`` less the umask), also when the installed source is
 read-only.
 """
@@ -207,6 +209,19 @@ def _refusal(dest: Path, rel: str) -> str:
             "to replace it with the suite's")
 
 
+def _make_private_dest(dest: Path) -> None:
+    """Make ``dest`` if it is missing, with mode 0700: a student's own work, which no other account of a shared
+    machine may read or change (the folders above it are made as usual). An existing ``dest`` keeps its mode."""
+    if dest.is_dir():
+        return
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        dest.mkdir(mode=0o700)
+    except FileExistsError:  # made meanwhile (another copy): its maker chose the mode
+        return
+    os.chmod(dest, 0o700)  # whatever the umask
+
+
 def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
     """Copy the suite into ``dest`` (made if missing) and record the copy in its manifest.
 
@@ -239,7 +254,7 @@ def copy_notebooks(dest, *, force: bool = False, source=None) -> CopyPlan:
     writes = plan.to_write + (plan.changed if force else [])
     mode = new_file_mode()
     try:
-        dest.mkdir(parents=True, exist_ok=True)
+        _make_private_dest(dest)
         for rel in sorted(writes):
             target = dest / rel
             link = _linked_folder(dest, rel)
