@@ -300,8 +300,12 @@ def test_the_reset_sends_its_picture_before_moving_the_controls():
 
 
 @pytest.mark.parametrize("size, pixels", [(dict(), (1040, 416)), (dict(width=7.5, height=5), (1040, 693))])
-def test_its_display_carries_a_png_of_the_panels_and_the_status_line(size, pixels):
+def test_its_display_in_the_reading_copy_carries_a_png_of_the_panels(size, pixels, monkeypatch):
     ex = Explorer(sign_b=-1.0, **size)
+    data, _metadata = format_display_data(ex)
+    assert "image/png" not in data and data["text/plain"] == ex.status_line, \
+        "a live page gets the app and the status line, and waits for no picture"
+    monkeypatch.setenv(mrac_lesson.flags.READING_COPY, "1")
     with matplotlib.rc_context(mrac_lesson.plotting.PROJECTOR_STYLE):  # as in a notebook (savefig.dpi 150)
         data, _metadata = format_display_data(ex)  # what IPython shows of it
     assert "application/vnd.jupyter.widget-view+json" in data, "the live app"
@@ -400,3 +404,15 @@ def test_ticks_end_the_limits_and_read_plainly():
     labels = [label for _, label in ticks]
     assert lo == pytest.approx(float(symlog(-1e4))) and hi == pytest.approx(float(symlog(100.0))), (lo, hi)
     assert "0" in labels and "−10^3" in labels and all(lo <= v <= hi for v, _ in ticks), labels
+
+
+def test_the_png_for_readers_without_a_kernel_follows_the_nussbaum_choice():
+    from mrac_lesson.widgets.plotting import explorer_figure
+
+    res = mrac_lesson.simulate(nussbaum=1.0, t_final=2.0)
+    axes = explorer_figure(res, 7.5, 5.0, 80).axes
+    np.testing.assert_allclose(axes[1].lines[0].get_ydata(), res.N * res.theta[:, 0],
+                               err_msg="panel 1 should show the applied gains N(kappa) theta_hat")
+    np.testing.assert_allclose(axes[4].lines[0].get_ydata(), res.nussbaum_term,
+                               err_msg="panel 4 should show the Nussbaum term of V_dot")
+    assert "Nussbaum" in axes[4].lines[0].get_label(), axes[4].lines[0].get_label()

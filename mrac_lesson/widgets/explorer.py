@@ -10,8 +10,8 @@ width (:func:`~mrac_lesson.widgets.canvas.envelope`), painted by the browser; no
 Panels: ``x_i`` against ``x_mi``; ``theta_hat`` with ``theta*`` (the Nussbaum law: its applied ``N(kappa)
 theta_hat``); ``u``; ``V`` with ``V(0)``; the mixed term of ``04_wrong_sign`` (the Nussbaum law: its own term of
 V_dot); ``||e||`` on a log scale. A run that diverged is shown up to just past its stop, marked, on a
-symmetric-log scale (:func:`~mrac_lesson.widgets.canvas.symlog`). Displayed, the explorer also carries a PNG of
-the same panels (:func:`mrac_lesson.plotting.explorer_figure`) for a reader without a kernel.
+symmetric-log scale (:func:`~mrac_lesson.widgets.canvas.symlog`). Displayed while the reading copy is built, the
+explorer also carries a PNG of the same panels (:func:`mrac_lesson.plotting.explorer_figure`), for its readers.
 
 Every setting the explorer is given is one its controls hold: a slider's range widens to hold a value
 outside it, and a command given as a function gets its own entry in the command menu. What no control can
@@ -32,6 +32,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from . import plotting
+from .. import flags
 from .canvas import PanelCanvas, decade_ticks, envelope, linear_ticks, symlog
 from ..core.errors import MRACInputError, MRACWarning
 from ..core.references import REFERENCE_KINDS
@@ -85,8 +86,7 @@ def _slider(value: float, label: str, scale: str, lo: float, hi: float, step: fl
 def _on_grid(b_p: float) -> float:
     """``b_p`` if it is a value of the b_p slider (:data:`BP_VALUES`); else an MRACInputError naming ``b_p``."""
     if b_p not in BP_VALUES:
-        raise MRACInputError("b_p", f"the explorer's slider takes b_p in [-5, -0.1] or [0.1, 5] in steps of 0.1, "
-                                    f"got {b_p:g}")
+        raise MRACInputError("b_p", f"the explorer's slider takes b_p in [-5, -0.1] or [0.1, 5] in steps of 0.1, got {b_p:g}")
     return float(b_p)
 
 
@@ -153,7 +153,7 @@ class Explorer:
     updates : int
         Runs made: one per change of a control, one per reset.
     widget : ipywidgets.Widget
-        The whole app, which displaying the explorer displays (with the PNG).
+        The whole app, which displaying the explorer displays (in the reading copy, with the PNG).
     """
 
     def __init__(self, spec: LoopSpec | None = None, *, width=13.0, height=5.2, dpi=80, **changes):
@@ -347,10 +347,9 @@ class Explorer:
         t, end = res.t[:keep], self.time_axis_end(res)
         level = lambda value: (np.array([0.0, end]), np.array([value, value]))  # noqa: E731
         columns = [res.x[:keep, i] for i in range(self.n)] + [res.xm[:keep, i] for i in range(self.n)]
-        columns += [res.theta[:keep, k] for k in range(self.n + 1)]
         nussbaum = res.spec.nussbaum is not None  # the gains it applies, u = N(kappa) theta_hat' omega; its V_dot term
-        if nussbaum:
-            columns[2 * self.n:] = [res.N[:keep] * y for y in columns[2 * self.n:]]
+        gain = res.N[:keep] if nussbaum else 1.0
+        columns += [gain * res.theta[:keep, k] for k in range(self.n + 1)]
         out = [(t, y) for y in columns] + [level(value) for value in res.theta_star]
         term = res.nussbaum_term if nussbaum else res.mixed_term
         out += [(t, res.u[:keep]), (t, res.V[:keep]), level(res.V[0]), (t, term[:keep])]
@@ -387,10 +386,10 @@ class Explorer:
         self.figure.show(round(self.width * self.dpi), round(self.height * self.dpi), 3, panels, lines)
 
     def _repr_mimebundle_(self, **kwargs):
-        """The live app, plus a PNG of the panels and the status line for viewers without a kernel."""
+        """The live app and the status line; in the reading copy a PNG of the panels too (a live page needs none)."""
         bundle = self.widget._repr_mimebundle_(**kwargs)
         data = bundle[0] if isinstance(bundle, tuple) else bundle
-        if self.result is not None:
+        if self.result is not None and flags.reading_copy():
             buffer = io.BytesIO()
             # the same pixels, but no fewer inches than the default's (the text would crowd) nor 80 dpi (too small)
             grow = max(1.0, 13.0 / self.width, 5.2 / self.height)

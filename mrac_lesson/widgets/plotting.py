@@ -155,7 +155,8 @@ def lesson_figures(result, dpi: int = 100):
 def explorer_figure(result, width: float = 13.0, height: float = 5.2, dpi: float = 80):
     """The explorer's six panels for ``result`` as one :class:`~matplotlib.figure.Figure` (not registered with pyplot).
 
-    Tracking, estimates, control (top row); ``V``, the mixed term, ``||e||`` (bottom row). Each legend sits
+    Tracking, estimates, control (top row); ``V``, the mixed term, ``||e||`` (bottom row); under the Nussbaum
+    law the applied gains ``N(kappa) theta_hat`` and its term of V_dot instead. Each legend sits
     above its panel, so that it covers no curve; the mixed term has a panel of its own (with the right sign
     it is zero at every t, and on a second axis of the ``V`` panel it would lie on ``V``). A run that diverged
     is shown up to just past its stop (a red dashed line) on symmetric-log axes.
@@ -166,18 +167,28 @@ def explorer_figure(result, width: float = 13.0, height: float = 5.2, dpi: float
         fig = Figure(figsize=(width, height), dpi=dpi, layout="constrained")
         axes = fig.subplots(2, 3).ravel()
         plot_tracking(axes[0], result, states=None, legend=None)
-        plot_parameters(axes[1], result, legend=None)
+        estimates, _ = plot_parameters(axes[1], result, legend=None)
         plot_control(axes[2], result)
         plot_lyapunov(axes[3], result, legend=None)
         plot_mixed_term(axes[4], result)
+        nussbaum = result.spec.nussbaum is not None  # as the live panels: the gains it applies, its V_dot term
+        if nussbaum:
+            for line in estimates:
+                line.set_ydata(result.N * line.get_ydata())
+            axes[4].lines[0].set_ydata(result.nussbaum_term)
+            for ax in (axes[1], axes[4]):
+                ax.relim()
+                ax.autoscale_view()
         plot_error_norm(axes[5], result)[0].set_label(r"$\|e(t)\|$")
         axes[0].set_ylabel(f"$x$ {STATE_UNITS}")
         for k, (plant, model) in enumerate(zip(axes[0].lines[::2], axes[0].lines[1::2])):
             plant.set_label(f"$x_{k + 1}$")
             model.set_label(f"$x_{{m{k + 1}}}$")
-        axes[1].set_ylabel(r"$\hat\theta$ (parameter units)")  # the live panels' words, short enough for 5.2 in
+        axes[1].set_ylabel(r"$N(\kappa)\hat\theta$ (parameter units)" if nussbaum else  # the live panels' words
+                           r"$\hat\theta$ (parameter units)")
         axes[4].set_ylabel("rate (energy units / s)", color="k")
-        axes[4].lines[0].set_label("mixed term (0 with the right sign)")
+        axes[4].lines[0].set_label(r"Nussbaum term $(b_pN(\kappa)-1)\dot\kappa/\gamma$" if nussbaum else
+                                   "mixed term (0 with the right sign)")
         inside = slice(0, max(result.t.size - 1, 1)) if stop is not None else slice(None)
         for ax in axes:
             ax.set_title("")
