@@ -256,11 +256,11 @@ def test_a_checker_returning_something_odd_still_gives_a_verdict(register):
 @pytest.mark.parametrize("exercise", ALL, ids=[e.name for e in ALL])
 def test_every_checker_answers_hostile_input_soon_and_briefly(exercise):
     for label, answer in HOSTILE.items():
-        start = time.monotonic()
+        start = time.process_time()  # the checker's work (the wall time depends on what else the machine runs)
         verdict = exercises.check(exercise.name, answer)
-        elapsed = time.monotonic() - start
+        work = time.process_time() - start
         assert verdict.correct is False, f"{exercise.name}: accepted the {label}"
-        assert elapsed < exercises.CHECK_WALL_SECONDS + 1.0, f"{exercise.name}: the {label} took {elapsed:.1f} s"
+        assert work < exercises.CHECK_SECONDS + 1.0, f"{exercise.name}: the {label} took {work:.1f} s of work"
         assert 0 < len(verdict.message) <= exercises.MAX_MESSAGE_CHARS + len(exercise.hint) + 10, \
             f"{exercise.name}: the {label} got a message of {len(verdict.message):,} characters"
         assert not re.search(r"\b[A-Z]\w*(Error|Exception)\b", verdict.message), \

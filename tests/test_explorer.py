@@ -340,7 +340,12 @@ def test_no_control_combination_raises_or_goes_stale(explorer, values):
         assert explorer.last_error is None, explorer.status_line
         assert explorer.result is not None and (explorer.result is previous or changed), name
     res, params = explorer.result, explorer.parameters()
-    assert res.spec == shown_spec(explorer), "the run on display is the controls' run"
+    # a slider's value may differ from the run's in the last bits (a value the page sends back is no new run)
+    scalars = ("ref_amplitude", "ref_frequency", "t_final")
+    for name in scalars:
+        assert getattr(res.spec, name) == pytest.approx(params[name], rel=1e-12), f"{name}: the controls' value"
+    near = {name: params[name] for name in ("Gamma", *scalars)}
+    assert res.spec.replace(**near) == shown_spec(explorer), "the run on display is the controls' run"
     assert res.loop.plant.b_p == params["b_p"] and res.loop.sign_b == params["sign_b"]
     np.testing.assert_allclose(np.diag(res.loop.Gamma), params["Gamma"], err_msg="Gamma is the sliders' Gamma")
     assert explorer.status_line.startswith(Explorer.describe(res)), "the run's line first, then any warning"

@@ -24,8 +24,9 @@ prompt: a run's figure is shown once the reader has written a prediction
 
 Whatever the answer, :func:`check` gives a verdict in words, and soon:
 
-* a checker gets :data:`CHECK_SECONDS` of work (at most :data:`CHECK_WALL_SECONDS` on a busy machine; a
-  first import or a compilation of the kernels does not count). Past that it is stopped and the verdict
+* a checker gets :data:`CHECK_SECONDS` of work and :data:`CHECK_WALL_SECONDS` of wall time (less the time
+  it waited for a processor on a busy machine, and :data:`CHECK_HARD_SECONDS` in any case; a first import or
+  a compilation of the kernels does not count). Past that it is stopped and the verdict
   says so. The bound needs a POSIX system and the main thread (``signal.setitimer``), as in a notebook;
   elsewhere, or under a timer the caller already set, the checker runs unbounded. Python-level work is
   stopped at once, a single long C-level operation (a huge integer power) only when it returns, so the
@@ -58,7 +59,8 @@ from ..core.validation import short_repr
 from .predictions import reveal
 
 __all__ = ["Exercise", "Verdict", "Solution", "check", "solution", "reveal", "register", "exercises", "read_numbers",
-           "read_number", "EXERCISES", "NOT_ATTEMPTED", "CHECK_SECONDS", "CHECK_WALL_SECONDS", "MAX_MESSAGE_CHARS"]
+           "read_number", "EXERCISES", "NOT_ATTEMPTED", "CHECK_SECONDS", "CHECK_WALL_SECONDS", "CHECK_HARD_SECONDS",
+           "MAX_MESSAGE_CHARS"]
 
 #: What a reader leaves in the answer cell before trying.
 NOT_ATTEMPTED = Ellipsis
@@ -66,9 +68,11 @@ NOT_ATTEMPTED = Ellipsis
 #: saying so. The slowest checkers take about 0.4 s on their worked solutions; a first import (sympy) or a
 #: compilation of the kernels while the checker runs starts the count again.
 CHECK_SECONDS = 2.0
-#: Seconds of wall time after which a checker is stopped even if it did little work (it waits, or the
-#: machine is busy with other work).
+#: Seconds of wall time after which a checker is stopped even if it did little work (it waits), not counting
+#: the time it waited for a processor while the machine was busy with other work (Linux tells it).
 CHECK_WALL_SECONDS = 5.0
+#: Seconds of wall time after which a checker is stopped whatever the machine is doing.
+CHECK_HARD_SECONDS = 60.0
 #: Longest message a verdict gives; a longer one (a checker quoting a huge answer) is cut in the middle.
 MAX_MESSAGE_CHARS = 800
 #: How often (s) a checker that is importing or compiling is looked at again.
@@ -220,25 +224,40 @@ def _can_bound() -> bool:
         return False
 
 
+def _waited() -> float:
+    """Seconds this process's main thread has waited for a processor (``/proc/self/schedstat``), 0 elsewhere."""
+    try:
+        with open("/proc/self/schedstat", encoding="ascii") as fh:
+            return int(fh.read().split()[1]) / 1e9
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def _bounded(work):
-    """``work()``, stopped with :class:`_CheckTimeout` past :data:`CHECK_SECONDS` of processor time or
-    :data:`CHECK_WALL_SECONDS` of wall time (see the module's docstring); run as is where that cannot be done."""
+    """``work()``, stopped with :class:`_CheckTimeout` past :data:`CHECK_SECONDS` of processor time,
+    :data:`CHECK_WALL_SECONDS` of wall time less the time it waited for a processor, or :data:`CHECK_HARD_SECONDS`
+    (see the module's docstring); run as is where that cannot be done."""
     if not _can_bound():
         return work()
-    start = {"cpu": time.process_time(), "wall": time.monotonic()}
+    start = {}
+
+    def restart():
+        start.update(cpu=time.process_time(), wall=time.monotonic(), waited=_waited())
 
     def ring(signum, frame):
         if _one_time_work(frame):                          # an import or a compilation: not the checker's time
-            start["cpu"], start["wall"] = time.process_time(), time.monotonic()
+            restart()
             signal.setitimer(signal.ITIMER_REAL, _RECHECK_SECONDS)
             return
         cpu = time.process_time() - start["cpu"]
-        wall = time.monotonic() - start["wall"]
-        if cpu >= CHECK_SECONDS or wall >= CHECK_WALL_SECONDS:
+        elapsed = time.monotonic() - start["wall"]
+        wall = elapsed - (_waited() - start["waited"])     # its own time, not the time it waited for a processor
+        if cpu >= CHECK_SECONDS or wall >= CHECK_WALL_SECONDS or elapsed >= CHECK_HARD_SECONDS:
             raise _CheckTimeout
         # the machine is busy (little work done in the time): look again when the budget could be spent
         signal.setitimer(signal.ITIMER_REAL, max(min(CHECK_SECONDS - cpu, CHECK_WALL_SECONDS - wall), 0.05))
 
+    restart()
     previous = signal.signal(signal.SIGALRM, ring)
     try:
         signal.setitimer(signal.ITIMER_REAL, CHECK_SECONDS)
