@@ -9,6 +9,7 @@ import pytest
 
 from mrac_lesson.exercises import EXERCISES, check, exercises
 from mrac_lesson.exercises import ex12_beyond_the_theorem as ex12
+from conftest import assert_wrong_answers_named
 
 NAMES = ["disturbance_extra_term", "windup_rate", "slower_lag_boundary", "leakage_term"]
 
@@ -46,12 +47,7 @@ def test_right_answer_accepted(name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_each_wrong_answer_gets_its_own_message(name):
-    wrong = EXERCISES[name].wrong_answers
-    assert len(wrong) == len(WRONG_MESSAGES[name])
-    for answer, words in zip(wrong, WRONG_MESSAGES[name]):
-        verdict = check(name, answer)
-        assert verdict.correct is False, f"{name} accepted {answer!r}"
-        assert words.lower() in verdict.message.lower(), f"{name}: {answer!r} -> {verdict.message!r}, expected {words!r}"
+    assert_wrong_answers_named(name, WRONG_MESSAGES[name])
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -11,6 +11,7 @@ import pytest
 
 from mrac_lesson.exercises import EXERCISES, check, exercises, solution
 from mrac_lesson.exercises import ex13_unknown_sign as ex13
+from conftest import assert_wrong_answers_named
 from mrac_lesson.topics import nussbaum as nb
 
 NAMES = ["nussbaum_functions", "search_from_a_start", "one_sided_integral"]
@@ -47,13 +48,7 @@ def test_right_answers_accepted_in_every_form(name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_each_wrong_answer_gets_its_own_message(name):
-    wrong = EXERCISES[name].wrong_answers
-    assert len(wrong) == len(WRONG_MESSAGES[name])
-    for answer, words in zip(wrong, WRONG_MESSAGES[name]):
-        verdict = check(name, answer)
-        assert verdict.correct is False, f"{name} accepted {answer!r}"
-        assert words.lower() in verdict.message.lower(), (
-            f"{name}: {answer!r} -> {verdict.message!r}, expected {words!r}")
+    assert_wrong_answers_named(name, WRONG_MESSAGES[name])
 
 
 @pytest.mark.parametrize("name", NAMES)

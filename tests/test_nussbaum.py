@@ -12,11 +12,12 @@ import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
 import mrac_lesson as ml
-from mrac_lesson.core.dynamics import V_DOT_TERMS, closed_loop_rhs
+from mrac_lesson.core.dynamics import V_DOT_TERMS
 from mrac_lesson.core.simulation import RK45_ATOL, RK45_RTOL
 from mrac_lesson.core.spec import (FIELD_INFO, NUSSBAUM_FUNCTIONS, OPTIONS, SIGN_CHOICES, Nussbaum, sign_settings)
 from mrac_lesson.topics import nussbaum as nb
-from conftest import LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, cumulative_simpson, finite_difference_V_dot
+from conftest import (LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, assert_rhs_matches, cumulative_simpson,
+                      finite_difference_V_dot)
 
 #: Regulation of the unstable scalar plant x_dot = x + b_p u (P = 1 from a_m = 1, Q = 2).
 SCALAR = dict(a_p=(-1.0,), a_m=(1.0,), b_m=1.0, Q=2.0, x0=(1.0,), ref_amplitude=0.0, dt=2.5e-4)
@@ -203,15 +204,8 @@ def test_the_nussbaum_law_implements_no_sign():
 @pytest.mark.parametrize("changes", list(CASES.values()) + list(NOISY.values()), ids=list(CASES) + list(NOISY))
 def test_right_hand_side_matches_an_independent_numpy_one(changes):
     spec = ml.LESSON_EXAMPLE.replace(**changes)
-    loop = ml.ClosedLoop(spec)
     P, _ = numpy_design(spec)
-    rng = np.random.default_rng(13)
-    for _ in range(40):
-        z = rng.normal(scale=2.0, size=spec.state_size)
-        r, d = rng.normal(), rng.normal()
-        dz = np.empty_like(z)
-        closed_loop_rhs(z, r, loop.params, dz, d)
-        np.testing.assert_allclose(dz, numpy_rhs(z, r, d, spec, P), rtol=1e-12, atol=1e-12)
+    assert_rhs_matches(spec, lambda z, r, d: numpy_rhs(z, r, d, spec, P), draws=40, seed=13)
 
 
 @pytest.mark.parametrize("solver", ["rk4", "rk45"])

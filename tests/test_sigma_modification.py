@@ -20,10 +20,11 @@ from mrac_lesson.cli import build_parser, main
 from mrac_lesson.core import dynamics
 from mrac_lesson.core.diagnostics import Diagnostics
 from mrac_lesson.core.dynamics import (BATCH_PER_RUN, DESIGN_FIELDS, V_DOT_TERMS, BatchParams, DiagnosticBuffers,
-                                       LoopParams, closed_loop_rhs)
+                                       LoopParams)
 from mrac_lesson.core.spec import FIELD_INFO, FIELDS, KERNEL_OPTIONS, OPTIONS, require_lesson_loop
 from mrac_lesson.core.simulation import RK45_RTOL
-from conftest import LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, cumulative_simpson, finite_difference_V_dot
+from conftest import (LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, assert_rhs_matches, cumulative_simpson,
+                      finite_difference_V_dot)
 
 SIGMA = 0.2
 #: Loops with sigma-modification: the example, a negative gain (|b_p| matters), and with the violations on too.
@@ -141,15 +142,8 @@ def test_a_misspelt_keyword_is_pointed_at_sigma_mod():
 @pytest.mark.parametrize("changes", CASES.values(), ids=CASES.keys())
 def test_right_hand_side_matches_an_independent_numpy_one(changes):
     spec = ml.LESSON_EXAMPLE.replace(**changes)
-    loop = ml.ClosedLoop(spec)
     P, _ = numpy_design(spec)
-    rng = np.random.default_rng(11)
-    for _ in range(50):
-        z = rng.normal(scale=2.0, size=spec.state_size)
-        r, d = rng.normal(), rng.normal()
-        dz = np.empty_like(z)
-        closed_loop_rhs(z, r, loop.params, dz, d)
-        np.testing.assert_allclose(dz, numpy_rhs(z, r, d, spec, P), rtol=1e-12, atol=1e-12)
+    assert_rhs_matches(spec, lambda z, r, d: numpy_rhs(z, r, d, spec, P), draws=50, seed=11)
 
 
 @pytest.mark.parametrize("solver", ["rk4", "rk45"])
