@@ -215,6 +215,36 @@ def test_an_import_inside_a_checker_does_not_count_against_its_time(register, qu
     assert verdict.correct is True, f"a first import should not stop the checker: {verdict.message}"
 
 
+def _from_package_import(answer):   # work in importlib's frames that loads nothing (xml.dom is loaded already)
+    import xml.dom  # noqa: F401
+    while True:
+        from xml import dom  # noqa: F401
+
+
+def test_a_checker_busy_with_loaded_modules_is_stopped_on_time(register, quick):
+    start = time.process_time()
+    verdict = exercises.check(register(_from_package_import), 1.0)
+    work = time.process_time() - start
+    assert verdict.correct is False and "took longer than" in verdict.message, verdict.message
+    assert work < exercises.CHECK_SECONDS + 1.0, f"only a module being loaded adds time; this took {work:.1f} s"
+
+
+def test_an_import_that_never_ends_meets_the_hard_bound(register, quick, tmp_path, monkeypatch):
+    monkeypatch.setattr(exercises, "CHECK_HARD_SECONDS", 2.0)
+    (tmp_path / "_endless_import.py").write_text("while True:\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "_endless_import", raising=False)
+
+    def checker(answer):
+        import _endless_import  # noqa: F401
+        return True, "never reached"
+    start = time.monotonic()
+    verdict = exercises.check(register(checker), 1.0)
+    elapsed = time.monotonic() - start
+    assert verdict.correct is False and "took longer than" in verdict.message, verdict.message
+    assert elapsed < 2.0 + 1.0, f"the hard bound should stop even an import, took {elapsed:.1f} s"
+
+
 def test_a_timer_the_caller_set_is_left_alone(register):
     def checker(answer):
         return True, "checked"

@@ -71,7 +71,7 @@ CHECK_SECONDS = 2.0
 #: Seconds of wall time after which a checker is stopped even if it did little work (it waits), not counting
 #: the time it waited for a processor while the machine was busy with other work (Linux tells it).
 CHECK_WALL_SECONDS = 5.0
-#: Seconds of wall time after which a checker is stopped whatever the machine is doing.
+#: Seconds of wall time after which a checker is stopped whatever the machine is doing (imports included).
 CHECK_HARD_SECONDS = 60.0
 #: Longest message a verdict gives; a longer one (a checker quoting a huge answer) is cut in the middle.
 MAX_MESSAGE_CHARS = 800
@@ -207,8 +207,8 @@ def _one_time_work(frame) -> bool:
             return True
     except Exception:  # pragma: no cover - another numba's lock
         pass
-    while frame is not None:
-        if frame.f_code.co_filename.startswith("<frozen importlib"):
+    while frame is not None:  # a module being loaded; not a ``from package import name`` of one already loaded
+        if frame.f_code.co_filename.startswith("<frozen importlib") and frame.f_code.co_name == "_find_and_load":
             return True
         frame = frame.f_back
     return False
@@ -240,11 +240,14 @@ def _bounded(work):
     if not _can_bound():
         return work()
     start = {}
+    first = time.monotonic()                               # the hard bound counts from here, imports included
 
     def restart():
         start.update(cpu=time.process_time(), wall=time.monotonic(), waited=_waited())
 
     def ring(signum, frame):
+        if time.monotonic() - first >= CHECK_HARD_SECONDS:
+            raise _CheckTimeout
         if _one_time_work(frame):                          # an import or a compilation: not the checker's time
             restart()
             signal.setitimer(signal.ITIMER_REAL, _RECHECK_SECONDS)
@@ -252,7 +255,7 @@ def _bounded(work):
         cpu = time.process_time() - start["cpu"]
         elapsed = time.monotonic() - start["wall"]
         wall = elapsed - (_waited() - start["waited"])     # its own time, not the time it waited for a processor
-        if cpu >= CHECK_SECONDS or wall >= CHECK_WALL_SECONDS or elapsed >= CHECK_HARD_SECONDS:
+        if cpu >= CHECK_SECONDS or wall >= CHECK_WALL_SECONDS:
             raise _CheckTimeout
         # the machine is busy (little work done in the time): look again when the budget could be spent
         signal.setitimer(signal.ITIMER_REAL, max(min(CHECK_SECONDS - cpu, CHECK_WALL_SECONDS - wall), 0.05))

@@ -13,6 +13,7 @@ function of this module (``solve_<name>``), shown only on request by
 
 from __future__ import annotations
 
+import numbers
 from functools import lru_cache
 
 import numpy as np
@@ -20,6 +21,7 @@ import numpy as np
 from ..core.validation import short_repr
 from . import Exercise, read_number, register
 from .ex04_wrong_sign import MILLISECONDS, _as_number
+from .ex06_problems import expressions, values_at
 
 import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
 
@@ -213,29 +215,24 @@ def _wrong_sign_factor():
 
 
 def _factor_values(answer):
-    """The answer at each b_p of FACTOR_TEST_GAINS, or a message saying why it cannot be read."""
+    """The answer at each b_p of FACTOR_TEST_GAINS, or a message saying why it cannot be read (the text is read
+    with the limits of :func:`.ex06_problems.expressions`, so a huge or endless expression is refused by its size)."""
+    import mpmath
     import sympy as sp
 
-    if answer is None or isinstance(answer, (bytes, bool, dict, list, tuple)):
-        return None, f"give one sympy expression in b_p (or text such as '3*b_p'), got {short_repr(answer)}"
-    try:
-        expr = sp.sympify(answer, locals={"b_p": sp.Symbol("b_p")}) if isinstance(answer, str) else sp.sympify(answer)
-    except (sp.SympifyError, TypeError, SyntaxError):
-        return None, f"give one sympy expression in b_p (or text such as '3*b_p'), got {short_repr(answer)}"
-    if not isinstance(expr, sp.Expr):
-        return None, f"give one sympy expression in b_p, got {short_repr(answer)}"
-    others = sorted(str(s) for s in expr.free_symbols if str(s) != "b_p")
-    if others:
-        return None, f"the factor may contain b_p only (no state, no s_hat); yours also has {', '.join(others)}"
-    values = []
-    for gain in FACTOR_TEST_GAINS:
-        value = expr.xreplace({s: sp.Float(gain) for s in expr.free_symbols})
-        try:
-            values.append(complex(value.evalf()))
-        except (TypeError, ValueError):
-            return None, f"the expression {expr} does not evaluate to a number for b_p = {gain}"
-    if not all(np.isfinite(v) and abs(v.imag) < 1e-12 for v in values):
-        return None, f"the expression {expr} is not a finite real number for negative b_p"
+    wanted = f"give one sympy expression in b_p (or text such as '3*b_p'), got {short_repr(answer)}"
+    if not isinstance(answer, (str, numbers.Number, sp.Basic)) or isinstance(answer, bool):  # one expression
+        return None, wanted
+    if isinstance(answer, str) and "=" in answer.replace("==", ""):
+        return None, "write only the expression, without 'c =' in front, e.g. answer = '3*b_p'"
+    b_p = sp.Symbol("b_p")
+    built, problem = expressions(answer if isinstance(answer, str) else (answer,), 1, {"b_p": b_p},
+                                 "one expression in b_p")
+    if problem:   # a count of expressions is said as this exercise says it: one expression, not a tuple
+        return None, wanted if problem.startswith("give one expression in b_p:") else problem
+    values = values_at(built[0], [{b_p: mpmath.mpf(gain)} for gain in FACTOR_TEST_GAINS])
+    if not all(v is not None and np.isfinite(v) and abs(v.imag) < 1e-12 for v in values):
+        return None, f"the expression {built[0]} is not a finite real number for negative b_p"
     return np.array([v.real for v in values]), None
 
 
