@@ -14,8 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import Exercise, register
-from .ex04_wrong_sign import _as_number, _as_vector
+from . import Exercise, answer_number, answer_vector, register
 
 import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
 
@@ -47,7 +46,7 @@ CSV_ATOL = 5e-5                            # the task asks for 4 decimals or mor
 
 def _check_csv_estimate(answer):
     res = lesson_run()
-    given, problem = _as_vector(answer, res.n + 1, "the final estimate")
+    given, problem = answer_vector(answer, res.n + 1, "the final estimate")
     if problem:
         return False, problem
     right = res.final_theta
@@ -115,7 +114,7 @@ def steady_state_sum() -> float:
 
 
 def _check_steady_sum(answer):
-    value, problem = _as_number(answer, "theta_x1 + theta_r")
+    value, problem = answer_number(answer, "theta_x1 + theta_r", parse_text=True)
     if problem:
         return False, problem
     right = steady_state_sum()
@@ -173,7 +172,7 @@ def larger_step_sum(amplitude: float = LARGER_STEP) -> float:
 
 
 def _check_larger_step(answer):
-    value, problem = _as_number(answer, "theta_x1 + theta_r")
+    value, problem = answer_number(answer, "theta_x1 + theta_r", parse_text=True)
     if problem:
         return False, problem
     right, r = larger_step_sum(), LARGER_STEP
@@ -272,7 +271,7 @@ def _check_design(answer):
         theta_answer, P_answer = _split_design(answer)
     except (TypeError, ValueError) as exc:
         return False, str(exc)
-    theta, problem = _as_vector(theta_answer, len(theta_right), "theta*")
+    theta, problem = answer_vector(theta_answer, len(theta_right), "theta*")
     if problem:
         return False, problem
     try:

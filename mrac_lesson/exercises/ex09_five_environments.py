@@ -19,8 +19,8 @@ from functools import lru_cache
 import numpy as np
 
 from ..core.validation import short_repr
-from . import Exercise, read_number, register
-from .ex04_wrong_sign import MILLISECONDS, _as_number
+from . import Exercise, answer_number, read_number, register
+from .ex04_wrong_sign import MILLISECONDS
 from .ex06_problems import expressions, values_at
 
 import mrac_lesson as ml  # the worked solutions call the package as a reader's notebook does
@@ -309,7 +309,7 @@ def step_limit() -> float:
 
 
 def _check_step_limit(answer):
-    value, problem = _as_number(answer, "the step dt in seconds")
+    value, problem = answer_number(answer, "the step dt in seconds", parse_text=True)
     if problem:
         return False, problem
     if value <= 0:
@@ -373,7 +373,8 @@ def _repairing_sign():
 
 
 def _check_repairing_sign(answer):
-    value, problem = _as_number(answer, "the implemented sign s_hat (+1 or -1)")   # "-1" as text is read too
+    # parse_text: "-1" as text is read too
+    value, problem = answer_number(answer, "the implemented sign s_hat (+1 or -1)", parse_text=True)
     if problem:
         return False, problem
     right, b_p = _repairing_sign()
