@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.integrate import RK45
 
 from .closed_loop import ClosedLoop
 from .diagnostics import SIGNALS, Diagnostics, compute_diagnostics
@@ -333,8 +334,6 @@ def energy_rose(loop, z0, z_rejected, r0, r_rejected) -> bool:
 
 
 def _run_rk45(loop, spec, command, t):
-    from scipy.integrate import RK45   # here, not at the top: an RK4 run (the explorer's first figure) skips its import
-
     sample_reference(command, t)  # a command that is not finite on the grid is refused, as for RK4
     params = loop.params
     bound = finite_bound(spec.bound)
