@@ -9,9 +9,9 @@ a run of the regulation law, runs with a one-sided N).
 import numpy as np
 import pytest
 
+from conftest import assert_wrong_answers_named
 from mrac_lesson.exercises import EXERCISES, check, exercises, solution
 from mrac_lesson.exercises import ex13_unknown_sign as ex13
-from conftest import assert_wrong_answers_named
 from mrac_lesson.topics import nussbaum as nb
 
 NAMES = ["nussbaum_functions", "search_from_a_start", "one_sided_integral"]

@@ -19,6 +19,7 @@ bounded time, not by ``simplify``. A long answer is quoted shortened (:func:`quo
 from __future__ import annotations
 
 import ast
+from numbers import Number
 import time
 
 import numpy as np
@@ -181,12 +182,18 @@ _BINARY = {ast.Add: "add", ast.Sub: "sub", ast.Mult: "mul", ast.Div: "div", ast.
 _FUNCTIONS = ("Abs", "abs", "sqrt", "sign")
 
 
-def _from_text(text: str, names: dict, deadline: float):
-    """The expression (or the tuple of expressions) written in ``text``, built without evaluating any text."""
+def _from_text(text: str, names: dict, deadline: float, size: int = 2):
+    """The expression (or the tuple of expressions) written in ``text``, built without evaluating any text.
+
+    ``size`` is how many expressions the answer holds; it only words the message for a name and ``=`` in front.
+    """
     sp = _sympy()
     if len(text) > MAX_TEXT:
         raise _Refused(f"the text is {len(text)} characters long; write the answer in at most {MAX_TEXT}")
     if "=" in text.replace("==", ""):
+        if size == 1:
+            raise _Refused("write only the expression, without a name and '=' in front: the answer is the expression "
+                           "itself, not 'c = ...'")
         raise _Refused("write only the expressions, without a name and '=' in front: the answer is the pair itself, "
                        "(expression_1, expression_2)")
     try:
@@ -295,15 +302,27 @@ def expressions(answer, size: int, names: dict, what: str, *, time_limit: float 
     """``(tuple_of_expressions, None)`` for ``size`` expressions in ``names``, else ``(None, message)``.
 
     ``answer`` may be a tuple or list (of sympy expressions, numbers or text), a sympy ``Matrix`` or
-    ``Tuple``, or one text holding the whole tuple. Sets and dicts are refused (the order matters).
+    ``Tuple``, or one text holding the whole tuple. Sets and dicts are refused (the order matters). With
+    ``size == 1`` the answer is the one expression itself (a sympy expression, a number or text), not a
+    tuple; ``what`` then names it as the exercise does ("one expression in b_p") and every refusal of its
+    form says "give {what}".
     """
     sp = _sympy()
     deadline = time.monotonic() + time_limit
+    original = answer
     try:
+        if size == 1:
+            single = isinstance(answer, (str, Number, sp.Expr)) and not isinstance(answer, (bool, np.bool_))
+            if single and not isinstance(answer, str):
+                answer = (answer,)
+            elif not single:
+                return None, f"give {what}, got {short_repr(original)}"
         if isinstance(answer, str):
-            answer = _from_text(answer, names, deadline)
+            answer = _from_text(answer, names, deadline, size)
             if not isinstance(answer, tuple):
                 answer = (answer,)
+            elif size == 1:
+                return None, f"give {what}, got {short_repr(original)}"
         unordered = _unordered(answer, what)
         if unordered:
             return None, unordered

@@ -13,7 +13,6 @@ function of this module (``solve_<name>``), shown only on request by
 
 from __future__ import annotations
 
-import numbers
 from functools import lru_cache
 
 import numpy as np
@@ -220,16 +219,10 @@ def _factor_values(answer):
     import mpmath
     import sympy as sp
 
-    wanted = f"give one sympy expression in b_p (or text such as '3*b_p'), got {short_repr(answer)}"
-    if not isinstance(answer, (str, numbers.Number, sp.Basic)) or isinstance(answer, bool):  # one expression
-        return None, wanted
-    if isinstance(answer, str) and "=" in answer.replace("==", ""):
-        return None, "write only the expression, without 'c =' in front, e.g. answer = '3*b_p'"
     b_p = sp.Symbol("b_p")
-    built, problem = expressions(answer if isinstance(answer, str) else (answer,), 1, {"b_p": b_p},
-                                 "one expression in b_p")
-    if problem:   # a count of expressions is said as this exercise says it: one expression, not a tuple
-        return None, wanted if problem.startswith("give one expression in b_p:") else problem
+    built, problem = expressions(answer, 1, {"b_p": b_p}, "one sympy expression in b_p (or text such as '3*b_p')")
+    if problem:
+        return None, problem
     values = values_at(built[0], [{b_p: mpmath.mpf(gain)} for gain in FACTOR_TEST_GAINS])
     if not all(v is not None and np.isfinite(v) and abs(v.imag) < 1e-12 for v in values):
         return None, f"the expression {built[0]} is not a finite real number for negative b_p"
