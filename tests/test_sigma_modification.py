@@ -13,7 +13,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-from scipy.linalg import solve_continuous_lyapunov
 
 import mrac_lesson as ml
 from mrac_lesson.cli import build_parser, main
@@ -23,8 +22,8 @@ from mrac_lesson.core.dynamics import (BATCH_PER_RUN, DESIGN_FIELDS, V_DOT_TERMS
                                        LoopParams)
 from mrac_lesson.core.spec import FIELD_INFO, FIELDS, KERNEL_OPTIONS, OPTIONS, require_lesson_loop
 from mrac_lesson.core.simulation import RK45_RTOL
-from conftest import (LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, assert_rhs_matches, cumulative_simpson,
-                      finite_difference_V_dot)
+from conftest import LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, cumulative_simpson, finite_difference_V_dot
+from numpy_loop import assert_rhs_matches_numpy, numpy_design, numpy_rhs
 
 SIGMA = 0.2
 #: Loops with sigma-modification: the example, a negative gain (|b_p| matters), and with the violations on too.
@@ -41,40 +40,6 @@ ON = {"disturbance": 0.1, "u_max": 1.0, "tau_a": 0.05, "sigma_mod": 0.1, "noise"
 
 
 # --- independent numpy versions of the loop and its bookkeeping -------------------------------------------------
-
-def companion(a):
-    n = len(a)
-    A = np.eye(n, k=1)
-    A[-1] = -np.asarray(a, dtype=float)
-    return A
-
-
-def numpy_design(spec):
-    """``P`` (scipy's Lyapunov solver) and ``theta*`` from the companion form, with no package code."""
-    A_m = companion(spec.a_m)
-    P = solve_continuous_lyapunov(A_m.T, -spec.Q_matrix)
-    theta_star = np.append((np.asarray(spec.a_p) - np.asarray(spec.a_m)) / spec.b_p, spec.b_m / spec.b_p)
-    return P, theta_star
-
-
-def numpy_rhs(z, r, d, spec, P):
-    """The loop with leakage (and the violations), from the equations."""
-    n = spec.order
-    b0 = np.eye(n)[:, -1]
-    Gamma = spec.Gamma_matrix
-    x, x_m, theta = z[:n], z[n:2 * n], z[2 * n:3 * n + 1]
-    omega = np.append(x, r)
-    u = theta @ omega
-    sat = u if spec.u_max is None else np.clip(u, -spec.u_max, spec.u_max)
-    u_p = (z[3 * n + 1] if spec.tau_a is not None else sat) + d
-    sigma_e = (x - x_m) @ P @ b0
-    theta_dot = -spec.sign_b * Gamma @ omega * sigma_e - (spec.sigma_mod or 0.0) * Gamma @ theta
-    parts = [companion(spec.a_p) @ x + spec.b_p * b0 * u_p, companion(spec.a_m) @ x_m + spec.b_m * b0 * r,
-             theta_dot]
-    if spec.tau_a is not None:
-        parts.append([(sat - z[3 * n + 1]) / spec.tau_a])
-    return np.concatenate(parts)
-
 
 def numpy_V_and_rate(res):
     """``V``, ``V_dot`` by the chain rule (with numpy's right-hand side) and ``-sigma |b_p| theta_tilde' theta_hat``."""
@@ -142,8 +107,7 @@ def test_a_misspelt_keyword_is_pointed_at_sigma_mod():
 @pytest.mark.parametrize("changes", CASES.values(), ids=CASES.keys())
 def test_right_hand_side_matches_an_independent_numpy_one(changes):
     spec = ml.LESSON_EXAMPLE.replace(**changes)
-    P, _ = numpy_design(spec)
-    assert_rhs_matches(spec, lambda z, r, d: numpy_rhs(z, r, d, spec, P), draws=50, seed=11)
+    assert_rhs_matches_numpy(spec, draws=50, seed=11)
 
 
 @pytest.mark.parametrize("solver", ["rk4", "rk45"])
