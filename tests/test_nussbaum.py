@@ -9,15 +9,14 @@ along every run, against independent numpy versions of the loop and of ``V``. Th
 
 import numpy as np
 import pytest
-from scipy.linalg import solve_continuous_lyapunov
 
 import mrac_lesson as ml
 from mrac_lesson.core.dynamics import V_DOT_TERMS
 from mrac_lesson.core.simulation import RK45_ATOL, RK45_RTOL
 from mrac_lesson.core.spec import (FIELD_INFO, NUSSBAUM_FUNCTIONS, OPTIONS, SIGN_CHOICES, Nussbaum, sign_settings)
 from mrac_lesson.topics import nussbaum as nb
-from conftest import (LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, assert_rhs_matches, cumulative_simpson,
-                      finite_difference_V_dot)
+from conftest import LESSON_FINAL_ERROR_NORM, LESSON_FINAL_THETA, cumulative_simpson, finite_difference_V_dot
+from numpy_loop import assert_rhs_matches_numpy, numpy_design
 
 #: Regulation of the unstable scalar plant x_dot = x + b_p u (P = 1 from a_m = 1, Q = 2).
 SCALAR = dict(a_p=(-1.0,), a_m=(1.0,), b_m=1.0, Q=2.0, x0=(1.0,), ref_amplitude=0.0, dt=2.5e-4)
@@ -45,56 +44,6 @@ def F(kappa):
 
 
 # --- independent numpy versions ------------------------------------------------------------------------------
-
-def companion(a):
-    A = np.eye(len(a), k=1)
-    A[-1] = -np.asarray(a, dtype=float)
-    return A
-
-
-def numpy_design(spec):
-    P = solve_continuous_lyapunov(companion(spec.a_m).T, -spec.Q_matrix)
-    theta_star = np.append((np.asarray(spec.a_p) - np.asarray(spec.a_m)) / spec.b_p, spec.b_m / spec.b_p)
-    return P, theta_star
-
-
-def numpy_N(kappa, name):
-    return {"kappa^2 cos kappa": kappa ** 2 * np.cos(kappa), "kappa cos kappa": kappa * np.cos(kappa),
-            "kappa^2": kappa ** 2}[name]
-
-
-def numpy_rhs(z, r, d, spec, P):
-    """The loop from the equations: the lesson's law or the Nussbaum law, the violations, noise on the reading."""
-    n = spec.order
-    b0 = np.eye(n)[:, -1]
-    Gamma = spec.Gamma_matrix
-    lag = spec.tau_a is not None
-    x, x_m, theta = z[:n], z[n:2 * n], z[2 * n:3 * n + 1]
-    nu = d if spec.noise is not None else 0.0
-    dist = 0.0 if spec.noise is not None else d
-    x_read = x + nu
-    omega = np.append(x_read, r)
-    sigma = (x_read - x_m) @ P @ b0
-    v = theta @ omega
-    law = spec.nussbaum
-    if law is None:
-        u, theta_dot = v, -spec.sign_b * Gamma @ omega * sigma
-    else:
-        gain = numpy_N(z[-1], law.function)
-        if law.law == "regulation":
-            u, theta_dot, kappa_dot = gain * x_read[0], np.zeros(n + 1), law.gamma * x_read[0] ** 2
-        else:
-            u, theta_dot, kappa_dot = gain * v, -Gamma @ omega * sigma, law.gamma * sigma * v
-    theta_dot = theta_dot - (spec.sigma_mod or 0.0) * Gamma @ theta
-    sat = u if spec.u_max is None else np.clip(u, -spec.u_max, spec.u_max)
-    u_p = (z[3 * n + 1] if lag else sat) + dist
-    parts = [companion(spec.a_p) @ x + spec.b_p * b0 * u_p, companion(spec.a_m) @ x_m + spec.b_m * b0 * r, theta_dot]
-    if lag:
-        parts.append([(sat - z[3 * n + 1]) / spec.tau_a])
-    if law is not None:
-        parts.append([kappa_dot])
-    return np.concatenate(parts)
-
 
 def numpy_V(res):
     """``V`` of the law the run used, from the state alone."""
@@ -204,8 +153,7 @@ def test_the_nussbaum_law_implements_no_sign():
 @pytest.mark.parametrize("changes", list(CASES.values()) + list(NOISY.values()), ids=list(CASES) + list(NOISY))
 def test_right_hand_side_matches_an_independent_numpy_one(changes):
     spec = ml.LESSON_EXAMPLE.replace(**changes)
-    P, _ = numpy_design(spec)
-    assert_rhs_matches(spec, lambda z, r, d: numpy_rhs(z, r, d, spec, P), draws=40, seed=13)
+    assert_rhs_matches_numpy(spec, draws=40, seed=13)
 
 
 @pytest.mark.parametrize("solver", ["rk4", "rk45"])
@@ -333,6 +281,21 @@ def test_the_scalar_laws_are_the_lesson_law_and_the_nussbaum_law():
     np.testing.assert_allclose(nuss.u, nb.applied_gain(nuss) * nuss.x[:, 0], rtol=1e-12, atol=1e-300)
     with pytest.raises(ml.MRACInputError):
         nb.regulation(2.0, "unknown")
+
+
+def test_the_applied_gains_and_the_sign_term_of_each_law():
+    """u = applied_theta^T omega under every law (theta_hat, N(kappa) theta_hat, [N(kappa), 0]); sign_term is the
+    term of V_dot the sign decides (the mixed term, or the Nussbaum term)."""
+    runs = [*nb.three_laws(-2.0).values(), nb.regulation(-2.0, "nussbaum"), nb.regulation(2.0, "right")]
+    for res in runs:
+        omega = np.column_stack([res.x, res.r])
+        scale = max(1.0, float(np.abs(res.u).max()))
+        np.testing.assert_allclose(np.sum(res.applied_theta * omega, axis=1), res.u, rtol=1e-12, atol=1e-12 * scale,
+                                   err_msg=res.message)
+        law_term = res.nussbaum_term if res.spec.nussbaum is not None else res.mixed_term
+        np.testing.assert_array_equal(res.sign_term, law_term)
+    assert np.array_equal(runs[0].applied_theta, runs[0].theta), "the lesson's law applies its estimate"
+    assert not np.array_equal(runs[2].applied_theta, runs[2].theta), "the Nussbaum law applies N(kappa) theta_hat"
 
 
 def test_three_laws_and_the_explorer():

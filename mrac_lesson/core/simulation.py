@@ -99,6 +99,9 @@ class SimulationResult(ArrayValue):
     kappa, N, nussbaum_term : ndarray or None
         With the Nussbaum law (``13_unknown_sign``): its gain's state ``kappa``, ``N(kappa)`` and the term
         ``(b_p N(kappa) - 1) kappa_dot / gamma`` of ``V_dot`` (``kappa`` and ``N`` are ``None`` without it).
+    applied_theta, sign_term : ndarray
+        The gains ``u = applied_theta^T omega`` applies (``theta_hat``, or ``N(kappa) theta_hat`` with the
+        Nussbaum law) and the term of ``V_dot`` the sign decides (``mixed_term``, or ``nussbaum_term``).
     V_dot_terms : dict
         The terms above whose sum is ``V_dot`` along the run, by name.
     z_dot : ndarray
@@ -185,6 +188,25 @@ class SimulationResult(ArrayValue):
         if self.spec.nussbaum is None:
             return None
         return read_only(nussbaum_values(self.kappa, self.spec.nussbaum.function))
+
+    @cached_property
+    def applied_theta(self):
+        """The gains the controller applies to ``omega``, ``u = applied_theta^T omega``: ``theta_hat`` for the
+        lesson's law (``03_adaptive_law_and_proof``); with the Nussbaum law (``13_unknown_sign``)
+        ``N(kappa) theta_hat`` (tracking) or ``[N(kappa), 0]`` (regulation, ``u = N(kappa) x``)."""
+        if self.spec.nussbaum is None:
+            return self.theta
+        if self.spec.nussbaum.law == "regulation":
+            gains = np.zeros_like(self.theta)
+            gains[:, 0] = self.N
+            return read_only(gains)
+        return read_only(self.N[:, None] * self.theta)
+
+    @property
+    def sign_term(self):
+        """The term of ``V_dot`` that the sign decides: ``mixed_term`` for the lesson's law (0 with the right
+        sign, ``04_wrong_sign``), ``nussbaum_term`` with the Nussbaum law (``13_unknown_sign``)."""
+        return self.nussbaum_term if self.spec.nussbaum is not None else self.mixed_term
 
     # diagnostics, on first access -----------------------------------------------------------------------------
     @cached_property

@@ -217,11 +217,11 @@ def regulation(b_p: float = 2.0, law: str = "nussbaum", **settings):
 
 
 def applied_gain(result) -> np.ndarray:
-    """The gain the controller applies, ``u / x``, of a scalar regulation run: ``N(kappa)`` for the Nussbaum
-    law, ``theta_hat_x`` for the lesson's law (``r = 0``)."""
+    """The gain the controller applies to ``x`` of a scalar run, ``u = gain x + ... r``: ``N(kappa)`` for the
+    Nussbaum regulation law, ``theta_hat_x`` for the lesson's law (the first column of ``result.applied_theta``)."""
     if result.n != 1:
         raise MRACInputError("result", f"applied_gain is for the scalar plant, got order {result.n}")
-    return result.N if result.spec.nussbaum is not None else result.theta[:, 0]
+    return result.applied_theta[:, 0]
 
 
 def three_laws(b_p: float = 2.0, spec: LoopSpec | None = None, gamma: float = 1.0, **changes) -> dict:

@@ -347,12 +347,9 @@ class Explorer:
         t, end = res.t[:keep], self.time_axis_end(res)
         level = lambda value: (np.array([0.0, end]), np.array([value, value]))  # noqa: E731
         columns = [res.x[:keep, i] for i in range(self.n)] + [res.xm[:keep, i] for i in range(self.n)]
-        nussbaum = res.spec.nussbaum is not None  # the gains it applies, u = N(kappa) theta_hat' omega; its V_dot term
-        gain = res.N[:keep] if nussbaum else 1.0
-        columns += [gain * res.theta[:keep, k] for k in range(self.n + 1)]
+        columns += [res.applied_theta[:keep, k] for k in range(self.n + 1)]   # the gains u applies
         out = [(t, y) for y in columns] + [level(value) for value in res.theta_star]
-        term = res.nussbaum_term if nussbaum else res.mixed_term
-        out += [(t, res.u[:keep]), (t, res.V[:keep]), level(res.V[0]), (t, term[:keep])]
+        out += [(t, res.u[:keep]), (t, res.V[:keep]), level(res.V[0]), (t, res.sign_term[:keep])]
         return out + [(t, np.maximum(np.linalg.norm(res.e[:keep], axis=1), 1e-16))]
 
     @staticmethod

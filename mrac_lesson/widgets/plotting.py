@@ -24,6 +24,7 @@ __all__ = [
     "plot_parameters",
     "plot_lyapunov",
     "plot_mixed_term",
+    "plot_sign_term",
     "plot_lyapunov_rate",
     "plot_control",
     "plot_error_norm",
@@ -79,14 +80,17 @@ def parameter_labels(n: int) -> list[str]:
     return [rf"$\hat\theta_{{x{i}}}$" for i in range(1, n + 1)] + [r"$\hat\theta_r$"]
 
 
-def plot_parameters(ax, result, show_star: bool = True, legend="best"):
+def plot_parameters(ax, result, show_star: bool = True, legend="best", applied: bool = False):
     """Estimates ``theta_hat(t)``, with the matching values ``theta*`` as dashed lines of the same colour.
 
+    ``applied=True`` draws the gains the controller applies instead, ``result.applied_theta`` (the same as
+    ``theta_hat`` but under the Nussbaum law, where they are ``N(kappa) theta_hat``).
     Returns ``(estimate_lines, star_lines)``.
     """
     lines, stars = [], []
+    gains = result.applied_theta if applied else result.theta
     for k, label in enumerate(parameter_labels(result.n)):
-        (line,) = ax.plot(result.t, result.theta[:, k], lw=1.4, label=label)
+        (line,) = ax.plot(result.t, gains[:, k], lw=1.4, label=label)
         lines.append(line)
         if show_star:
             stars.append(ax.axhline(result.theta_star[k], color=line.get_color(), ls="--", lw=1.0))
@@ -108,6 +112,17 @@ def plot_mixed_term(ax, result):
     """The mixed term of ``04_wrong_sign`` (zero with the right sign), in red. Returns ``[line]``."""
     lines = ax.plot(result.t, result.mixed_term, lw=1.0, color="C3", label=MIXED_LABEL)
     ax.set_ylabel("mixed term (energy units / s)", color="C3")
+    return lines
+
+
+def plot_sign_term(ax, result):
+    """The term of ``V_dot`` the sign decides, ``result.sign_term``, in red: the mixed term of ``04_wrong_sign``
+    (zero with the right sign), or under the Nussbaum law the term ``(b_p N(kappa) - 1) kappa_dot / gamma``
+    of ``13_unknown_sign``. Returns ``[line]``."""
+    label = (r"Nussbaum term $(b_pN(\kappa)-1)\dot\kappa/\gamma$" if result.spec.nussbaum is not None else
+             "mixed term (0 with the right sign)")
+    lines = ax.plot(result.t, result.sign_term, lw=1.0, color="C3", label=label)
+    ax.set_ylabel("rate (energy units / s)")
     return lines
 
 
@@ -167,18 +182,11 @@ def explorer_figure(result, width: float = 13.0, height: float = 5.2, dpi: float
         fig = Figure(figsize=(width, height), dpi=dpi, layout="constrained")
         axes = fig.subplots(2, 3).ravel()
         plot_tracking(axes[0], result, states=None, legend=None)
-        estimates, _ = plot_parameters(axes[1], result, legend=None)
+        plot_parameters(axes[1], result, legend=None, applied=True)   # as the live panels: the gains u applies
         plot_control(axes[2], result)
         plot_lyapunov(axes[3], result, legend=None)
-        plot_mixed_term(axes[4], result)
-        nussbaum = result.spec.nussbaum is not None  # as the live panels: the gains it applies, its V_dot term
-        if nussbaum:
-            for line in estimates:
-                line.set_ydata(result.N * line.get_ydata())
-            axes[4].lines[0].set_ydata(result.nussbaum_term)
-            for ax in (axes[1], axes[4]):
-                ax.relim()
-                ax.autoscale_view()
+        plot_sign_term(axes[4], result)
+        nussbaum = result.spec.nussbaum is not None
         plot_error_norm(axes[5], result)[0].set_label(r"$\|e(t)\|$")
         axes[0].set_ylabel(f"$x$ {STATE_UNITS}")
         for k, (plant, model) in enumerate(zip(axes[0].lines[::2], axes[0].lines[1::2])):
@@ -186,9 +194,6 @@ def explorer_figure(result, width: float = 13.0, height: float = 5.2, dpi: float
             model.set_label(f"$x_{{m{k + 1}}}$")
         axes[1].set_ylabel(r"$N(\kappa)\hat\theta$ (parameter units)" if nussbaum else  # the live panels' words
                            r"$\hat\theta$ (parameter units)")
-        axes[4].set_ylabel("rate (energy units / s)", color="k")
-        axes[4].lines[0].set_label(r"Nussbaum term $(b_pN(\kappa)-1)\dot\kappa/\gamma$" if nussbaum else
-                                   "mixed term (0 with the right sign)")
         inside = slice(0, max(result.t.size - 1, 1)) if stop is not None else slice(None)
         for ax in axes:
             ax.set_title("")
