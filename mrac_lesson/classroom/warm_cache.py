@@ -276,8 +276,8 @@ def main(argv=None, prog: str = "mrac-lesson warm-cache") -> int:
     if problem is not None:
         print(f"{prog}: error: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(f"{prog}: compiling the kernels of {len(names)} run{'s' if len(names) != 1 else ''} into {dest} (one process; about a minute per "
-          "ten kernels on an idle core) ...", flush=True)
+    print(f"{prog}: compiling the kernels of {len(names)} run{'s' if len(names) != 1 else ''} into {dest} (one process; about half a "
+          "minute per ten kernels on an idle core) ...", flush=True)
     start = time.perf_counter()
     env = dict(os.environ, NUMBA_CACHE_DIR=str(dest), MPLBACKEND="Agg", **{SHARED_ENV: ""})
     handle, result_path = tempfile.mkstemp(prefix="mrac-warm-cache-", suffix=".json")

@@ -362,8 +362,9 @@ def lag_rate(z, u, params, dz):
 
 
 # Inlined by numba into every kernel. Left to LLVM, it is inlined only while it is small: with an option of the
-# law on (sigma_mod) it was not, and the run took ten times as long; inlined here, an option costs what its
-# arithmetic costs, and the first compile in an environment takes a little longer (cached afterwards).
+# law on (sigma_mod) it is not, and the run takes ten times as long; inlined here, an option costs what its
+# arithmetic costs. Each kernel calls it from one place (rk4_run's four stages and its last sample run through
+# one loop), so that it is compiled once per kernel: four call sites took about twice the compile time.
 @njit(cache=CACHE, inline="always", error_model="numpy")
 def closed_loop_rhs(z, r, params, dz, d=0.0):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.
@@ -475,20 +476,23 @@ def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, ou
     last_over = 0 if peak_e > settle_tol else -1
     peak_u = 0.0
     h_rho2 = 0.0
-    for k in range(steps):
-        u, _ = closed_loop_rhs(z, r_scale * r_grid[2 * k], params, k1, d_grid[2 * k])
-        peak_u = max(peak_u, abs(u))
-        r_half = r_scale * r_grid[2 * k + 1]
-        d_half = d_grid[2 * k + 1]
+    for k in range(steps + 1):
+        # the four stages in one loop, so that the right-hand side (inlined) is compiled once, not four times;
+        # at the last sample only the first stage, for its u
         for i in range(m):
-            tmp[i] = z[i] + half * k1[i]
-        closed_loop_rhs(tmp, r_half, params, k2, d_half)
-        for i in range(m):
-            tmp[i] = z[i] + half * k2[i]
-        closed_loop_rhs(tmp, r_half, params, k3, d_half)
-        for i in range(m):
-            tmp[i] = z[i] + h * k3[i]
-        closed_loop_rhs(tmp, r_scale * r_grid[2 * k + 2], params, k4, d_grid[2 * k + 2])
+            tmp[i] = z[i]
+        for stage in range(4 if k < steps else 1):   # k1 at t, k2 and k3 at t + h/2, k4 at t + h
+            node = 2 * k + (stage + 1) // 2     # the index of that time on the half-step grid
+            slope = k1 if stage == 0 else k2 if stage == 1 else k3 if stage == 2 else k4
+            u, _ = closed_loop_rhs(tmp, r_scale * r_grid[node], params, slope, d_grid[node])
+            if stage == 0:
+                peak_u = max(peak_u, abs(u))
+            if stage < 3:                       # the point of the next stage: z + h/2 k1, z + h/2 k2, z + h k3
+                weight = h if stage == 2 else half
+                for i in range(m):
+                    tmp[i] = z[i] + weight * slope[i]
+        if k == steps:
+            break
         d21 = 0.0
         d32 = 0.0
         s11 = 0.0
@@ -524,30 +528,7 @@ def rk4_run(z0, r_grid, r_scale, d_grid, h, steps, params, bound, settle_tol, ou
         if e_max > settle_tol:
             last_over = k + 1
         z, z_next = z_next, z
-    u = z[3 * n] * r_scale * r_grid[2 * steps]  # u = theta_hat^T [x; r] at the last sample
-    for i in range(n):
-        u += z[2 * n + i] * z[i]
-    u = _end_control(z, u, r_scale * r_grid[2 * steps], d_grid[2 * steps], params, k1, params.noise,
-                     params.nussbaum)
-    peak_u = max(peak_u, abs(u))
     return steps + 1, STOP_OK, (steps if keep_all else steps % 2), peak_e, peak_u, 2.0 * np.sqrt(h_rho2), last_over
-
-
-def _end_control(z, u, r, d, params, dz, noise, nussbaum):
-    """``u`` at the last sample: ``u`` as computed (the lesson's law), or from the right-hand side when noise or
-    the Nussbaum law change it (compiled only)."""
-    raise NotImplementedError
-
-
-@overload(_end_control, inline="always")
-def _end_control_impl(z, u, r, d, params, dz, noise, nussbaum):
-    if isinstance(noise, types.NoneType) and isinstance(nussbaum, types.NoneType):
-        return lambda z, u, r, d, params, dz, noise, nussbaum: u
-
-    def from_rhs(z, u, r, d, params, dz, noise, nussbaum):
-        u_now, _ = closed_loop_rhs(z, r, params, dz, d)
-        return u_now
-    return from_rhs
 
 
 def run_params(batch, order_tag, j):
