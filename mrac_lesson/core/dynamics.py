@@ -577,24 +577,16 @@ def rk4_batch(z0, r_grid, d_grid, h, steps, batch, order_tag, bound, settle_tol,
         stats[j, 5] = lo
 
 
-def _clean_rates(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
-    """The noise-free right-hand side at ``z`` into ``dz0`` and its ``(u, sigma_e)`` (compiled only): without
-    noise, ``z_dot``, ``u`` and ``sigma_e`` themselves."""
+def _rhs_passes(noise):
+    """How many times the diagnostics evaluate the right-hand side at a sample (compiled only): once without
+    measurement noise; with it, twice: as the controller reads the state (``x + nu``), then noise-free."""
     raise NotImplementedError
 
 
-@overload(_clean_rates)
-def _clean_rates_impl(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
-    if isinstance(noise, types.NoneType):
-        def same(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
-            for i in range(z_dot.shape[0]):
-                dz0[i] = z_dot[i]
-            return u, sigma_e
-        return same
-
-    def without_noise(z, r, d, params, z_dot, dz0, u, sigma_e, noise):
-        return closed_loop_rhs(z, r, params, dz0, 0.0)  # nu = 0: the controller reads x itself
-    return without_noise
+@overload(_rhs_passes, inline="always")
+def _rhs_passes_impl(noise):
+    passes = 1 if isinstance(noise, types.NoneType) else 2
+    return lambda noise: passes
 
 
 def _nussbaum_terms(k, z, params, z_dot, dz0, v0, sigma0, u0, u_p0, out, nussbaum):
@@ -657,12 +649,22 @@ def lyapunov_terms_along(z, r, d, params, P, Q, Gamma_inv, theta_ref, weight, co
     m = n + 1
     e = np.empty(n)
     dz0 = np.empty(z.shape[1])
+    passes = _rhs_passes(params.noise)
     for k in range(z.shape[0]):
         z_dot = out.z_dot[k]
-        u, sigma_e = closed_loop_rhs(z[k], r[k], params, z_dot, d[k])
+        u = u0 = sigma0 = 0.0
+        # one call of the right-hand side (inlined: compiled once): z_dot, u as the controller reads the state;
+        # with noise a second pass, the noise-free rates dz0 and (u0, sigma0) at the same state (nu = 0)
+        for noise_free in range(passes):
+            rates = dz0 if noise_free else z_dot
+            u0, sigma0 = closed_loop_rhs(z[k], r[k], params, rates, 0.0 if noise_free else d[k])
+            if not noise_free:
+                u = u0
+        if passes == 1:   # without noise the noise-free rates are z_dot itself
+            for i in range(z_dot.shape[0]):
+                dz0[i] = z_dot[i]
         out.u[k] = u
         out.u_p[k] = plant_input(z[k], u, input_part(d[k], params.noise), params)
-        u0, sigma0 = _clean_rates(z[k], r[k], d[k], params, z_dot, dz0, u, sigma_e, params.noise)
         out.sigma_e[k] = sigma0
         u_p0 = plant_input(z[k], u0, input_part(d[k], params.noise), params)
         out.extra_term[k] = params.b_p * sigma0 * (u_p0 - u0)
