@@ -72,7 +72,8 @@ def test_the_mistakes_are_named():
 def test_the_factor_is_one_expression_written_alone():
     """The factor's form is refused by 06's expression reader, in this exercise's words: one expression, no name."""
     assert "without a name and '='" in check("wrong_sign_factor", "c = 2*b_p").message
-    for several in ("2*b_p, 3", ("2*b_p",), ["2*b_p", "b_p"], sp.Matrix([2])):
+    assert "curly braces" in check("wrong_sign_factor", "{2*b_p}").message
+    for several in ("2*b_p, 3", ("2*b_p",), ["2*b_p", "b_p"], sp.Matrix([2]), sp.ImmutableMatrix([2])):
         message = check("wrong_sign_factor", several).message
         assert message.startswith("give one sympy expression in b_p"), (several, message)
         assert "pair" not in message, (several, message)

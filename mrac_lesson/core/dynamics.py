@@ -361,10 +361,10 @@ def lag_rate(z, u, params, dz):
     _lag_rate(z, u, params.u_max, params.tau_a, len(params.order_tag), dz)
 
 
-# Inlined by numba into every kernel. Left to LLVM, it is inlined only while it is small: with an option of the
-# law on (sigma_mod) it is not, and the run takes ten times as long; inlined here, an option costs what its
-# arithmetic costs. Each kernel calls it from one place (rk4_run's four stages and its last sample run through
-# one loop), so that it is compiled once per kernel: four call sites took about twice the compile time.
+# Inlined by numba into every kernel. Left to LLVM, it would be inlined only while it is small: with an option of
+# the law on (sigma_mod) it would not be, and the run would take ten times as long; inlined here, an option costs
+# what its arithmetic costs. Each kernel calls it from one place (rk4_run's four stages and its last sample run
+# through one loop), so that it is compiled once per kernel: four call sites took twice the compile time or more.
 @njit(cache=CACHE, inline="always", error_model="numpy")
 def closed_loop_rhs(z, r, params, dz, d=0.0):
     """Write ``z_dot`` of the closed loop into ``dz`` and return ``(u, sigma_e)``.

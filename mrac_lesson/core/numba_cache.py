@@ -430,7 +430,7 @@ def choose(environ=None, configured: Optional[str] = None, package_dir: str = PA
     else:
         head = "mrac_lesson: no writable folder for numba's cache"
     warning = (f"{head} (tried {', '.join(map(repr, tried))}); the compiled kernels will not be cached, "
-               "so every new Python process compiles them again (about 10 s). "
+               "so every new Python process compiles them again (about 5 s). "
                "Set NUMBA_CACHE_DIR to a writable folder to avoid this.")
     return Choice(False, None, None, warning)
 

@@ -100,8 +100,9 @@ class SimulationResult(ArrayValue):
         With the Nussbaum law (``13_unknown_sign``): its gain's state ``kappa``, ``N(kappa)`` and the term
         ``(b_p N(kappa) - 1) kappa_dot / gamma`` of ``V_dot`` (``kappa`` and ``N`` are ``None`` without it).
     applied_theta, sign_term : ndarray
-        The gains ``u = applied_theta^T omega`` applies (``theta_hat``, or ``N(kappa) theta_hat`` with the
-        Nussbaum law) and the term of ``V_dot`` the sign decides (``mixed_term``, or ``nussbaum_term``).
+        The gains ``u = applied_theta^T omega`` applies (``theta_hat``; with the Nussbaum law ``N(kappa)
+        theta_hat`` in tracking, ``[N(kappa), 0]`` in regulation; ``omega = [x + nu; r]``, the state as read)
+        and the term of ``V_dot`` the sign decides (``mixed_term``, or ``nussbaum_term``).
     V_dot_terms : dict
         The terms above whose sum is ``V_dot`` along the run, by name.
     z_dot : ndarray
@@ -193,14 +194,16 @@ class SimulationResult(ArrayValue):
     def applied_theta(self):
         """The gains the controller applies to ``omega``, ``u = applied_theta^T omega``: ``theta_hat`` for the
         lesson's law (``03_adaptive_law_and_proof``); with the Nussbaum law (``13_unknown_sign``)
-        ``N(kappa) theta_hat`` (tracking) or ``[N(kappa), 0]`` (regulation, ``u = N(kappa) x``)."""
+        ``N(kappa) theta_hat`` (tracking) or ``[N(kappa), 0]`` (regulation, ``u = N(kappa) x``). With measurement
+        noise ``omega`` is the regressor as the controller reads it, ``[x + nu; r]``."""
         if self.spec.nussbaum is None:
             return self.theta
         if self.spec.nussbaum.law == "regulation":
             gains = np.zeros_like(self.theta)
             gains[:, 0] = self.N
             return read_only(gains)
-        return read_only(self.N[:, None] * self.theta)
+        with np.errstate(all="ignore"):   # a diverged run's last, rejected sample may hold inf
+            return read_only(self.N[:, None] * self.theta)
 
     @property
     def sign_term(self):

@@ -19,8 +19,8 @@ bounded time, not by ``simplify``. A long answer is quoted shortened (:func:`quo
 from __future__ import annotations
 
 import ast
-from numbers import Number
 import time
+from numbers import Number
 
 import numpy as np
 
@@ -185,7 +185,8 @@ _FUNCTIONS = ("Abs", "abs", "sqrt", "sign")
 def _from_text(text: str, names: dict, deadline: float, size: int = 2):
     """The expression (or the tuple of expressions) written in ``text``, built without evaluating any text.
 
-    ``size`` is how many expressions the answer holds; it only words the message for a name and ``=`` in front.
+    ``size`` is how many expressions the answer holds; it only words the messages for a name and ``=`` in front
+    and for curly braces.
     """
     sp = _sympy()
     if len(text) > MAX_TEXT:
@@ -212,6 +213,8 @@ def _from_text(text: str, names: dict, deadline: float, size: int = 2):
         if isinstance(node, (ast.Tuple, ast.List)) and top:
             return tuple(build(item) for item in node.elts)
         if isinstance(node, (ast.Set, ast.Dict)):
+            if size == 1:
+                raise _Refused("write the expression alone, without curly braces (they make a set)")
             raise _Refused("a set has no order, so it cannot say which entry is which: write the pair in round "
                            "brackets, (theta_x, theta_r)")
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
@@ -304,15 +307,16 @@ def expressions(answer, size: int, names: dict, what: str, *, time_limit: float 
     ``answer`` may be a tuple or list (of sympy expressions, numbers or text), a sympy ``Matrix`` or
     ``Tuple``, or one text holding the whole tuple. Sets and dicts are refused (the order matters). With
     ``size == 1`` the answer is the one expression itself (a sympy expression, a number or text), not a
-    tuple; ``what`` then names it as the exercise does ("one expression in b_p") and every refusal of its
-    form says "give {what}".
+    tuple; ``what`` then names it as the exercise does ("one expression in b_p"), and an answer of another
+    form (a tuple, a list, a matrix, several expressions in one text) is refused with "give {what}".
     """
     sp = _sympy()
     deadline = time.monotonic() + time_limit
     original = answer
     try:
         if size == 1:
-            single = isinstance(answer, (str, Number, sp.Expr)) and not isinstance(answer, (bool, np.bool_))
+            single = (isinstance(answer, (str, Number, sp.Expr)) and not isinstance(answer, bool)
+                      and not isinstance(answer, sp.MatrixBase))   # an ImmutableMatrix is an Expr to sympy
             if single and not isinstance(answer, str):
                 answer = (answer,)
             elif not single:

@@ -84,7 +84,8 @@ def plot_parameters(ax, result, show_star: bool = True, legend="best", applied: 
     """Estimates ``theta_hat(t)``, with the matching values ``theta*`` as dashed lines of the same colour.
 
     ``applied=True`` draws the gains the controller applies instead, ``result.applied_theta`` (the same as
-    ``theta_hat`` but under the Nussbaum law, where they are ``N(kappa) theta_hat``).
+    ``theta_hat`` but under the Nussbaum law: ``N(kappa) theta_hat`` in tracking, ``[N(kappa), 0]`` in
+    regulation).
     Returns ``(estimate_lines, star_lines)``.
     """
     lines, stars = [], []
