@@ -76,21 +76,6 @@ def finite_difference_V_dot(t, V, V_dot, safety=4.0):
     return np.abs(fd - V_dot[2:-2]), tolerance
 
 
-def assert_rhs_matches(spec, reference, *, draws: int, seed: int):
-    """The package's closed-loop right-hand side of ``spec`` against an independent ``reference(z, r, d)`` at
-    ``draws`` random states, commands and disturbances (to 1e-12)."""
-    from mrac_lesson.core.dynamics import closed_loop_rhs
-
-    loop = mrac_lesson.ClosedLoop(spec)
-    rng = np.random.default_rng(seed)
-    for _ in range(draws):
-        z = rng.normal(scale=2.0, size=spec.state_size)
-        r, d = rng.normal(), rng.normal()
-        dz = np.empty_like(z)
-        closed_loop_rhs(z, r, loop.params, dz, d)
-        np.testing.assert_allclose(dz, reference(z, r, d), rtol=1e-12, atol=1e-12)
-
-
 def assert_wrong_answers_named(name, messages):
     """Each wrong answer listed by exercise ``name`` is refused with a message holding its words in ``messages``."""
     from mrac_lesson.exercises import EXERCISES, check

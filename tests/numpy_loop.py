@@ -3,9 +3,10 @@ tests' independent reference for the right-hand side with every option (the viol
 measurement noise and the Nussbaum law)."""
 
 import numpy as np
+import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
-from conftest import assert_rhs_matches
+import mrac_lesson
 
 
 def companion(a):
@@ -27,6 +28,11 @@ def numpy_N(kappa, name):
 
 def numpy_rhs(z, r, d, spec, P):
     """The loop from the equations: the lesson's law or the Nussbaum law, the violations, noise on the reading."""
+    return numpy_rhs_and_u(z, r, d, spec, P)[0]
+
+
+def numpy_rhs_and_u(z, r, d, spec, P):
+    """``(z_dot, u)``: :func:`numpy_rhs` and the controller's command ``u`` (before any saturation)."""
     n = spec.order
     b0 = np.eye(n)[:, -1]
     Gamma = spec.Gamma_matrix
@@ -55,10 +61,22 @@ def numpy_rhs(z, r, d, spec, P):
         parts.append([(sat - z[3 * n + 1]) / spec.tau_a])
     if law is not None:
         parts.append([kappa_dot])
-    return np.concatenate(parts)
+    return np.concatenate(parts), u
 
 
 def assert_rhs_matches_numpy(spec, *, draws: int, seed: int):
-    """The package's right-hand side of ``spec`` equals :func:`numpy_rhs` at ``draws`` random points."""
+    """The package's right-hand side of ``spec`` and the ``u`` it returns equal :func:`numpy_rhs_and_u`'s at
+    ``draws`` random states, commands and disturbances (to 1e-12 and 1e-13)."""
+    from mrac_lesson.core.dynamics import closed_loop_rhs
+
     P, _ = numpy_design(spec)
-    assert_rhs_matches(spec, lambda z, r, d: numpy_rhs(z, r, d, spec, P), draws=draws, seed=seed)
+    loop = mrac_lesson.ClosedLoop(spec)
+    rng = np.random.default_rng(seed)
+    for _ in range(draws):
+        z = rng.normal(scale=2.0, size=spec.state_size)
+        r, d = rng.normal(), rng.normal()
+        dz = np.empty_like(z)
+        u, _ = closed_loop_rhs(z, r, loop.params, dz, d)
+        expected, u_ref = numpy_rhs_and_u(z, r, d, spec, P)
+        assert u == pytest.approx(u_ref, rel=1e-13, abs=1e-13)
+        np.testing.assert_allclose(dz, expected, rtol=1e-12, atol=1e-12)

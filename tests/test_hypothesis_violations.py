@@ -10,9 +10,9 @@ import pytest
 
 import mrac_lesson as ml
 from mrac_lesson.cli import main
-from mrac_lesson.core.dynamics import closed_loop_rhs
 from mrac_lesson.topics.monitoring import simulate_polarity_flip
 from conftest import LESSON_FINAL_ERROR_NORM
+from numpy_loop import assert_rhs_matches_numpy
 
 VIOLATIONS = {
     "disturbance": dict(disturbance=0.3),
@@ -21,26 +21,6 @@ VIOLATIONS = {
     "lag": dict(tau_a=0.05),
     "all three": dict(disturbance=0.2, u_max=0.6, tau_a=0.03),
 }
-
-
-def numpy_rhs(z, r, d, spec):
-    """The loop with the three violations, written from the equations with numpy (no package kernel)."""
-    n = spec.order
-    loop = ml.ClosedLoop(spec)
-    A_p = ml.companion_matrix(spec.a_p)
-    A_m = ml.companion_matrix(spec.a_m)
-    b0 = np.eye(n)[:, -1]
-    x, x_m, theta = z[:n], z[n:2 * n], z[2 * n:3 * n + 1]
-    omega = np.append(x, r)
-    u = theta @ omega
-    sat = u if spec.u_max is None else np.clip(u, -spec.u_max, spec.u_max)
-    u_p = (z[3 * n + 1] if spec.tau_a is not None else sat) + d
-    sigma_e = (x - x_m) @ loop.P @ b0
-    parts = [A_p @ x + spec.b_p * b0 * u_p, A_m @ x_m + spec.b_m * b0 * r,
-             -spec.sign_b * spec.Gamma_matrix @ omega * sigma_e]
-    if spec.tau_a is not None:
-        parts.append([(sat - z[3 * n + 1]) / spec.tau_a])
-    return np.concatenate(parts), u, u_p
 
 
 def test_off_by_default_and_the_example_unchanged(lesson_run):
@@ -54,17 +34,7 @@ def test_off_by_default_and_the_example_unchanged(lesson_run):
 
 @pytest.mark.parametrize("changes", VIOLATIONS.values(), ids=VIOLATIONS.keys())
 def test_right_hand_side_matches_an_independent_numpy_one(changes):
-    spec = ml.LESSON_EXAMPLE.replace(**changes)
-    loop = ml.ClosedLoop(spec)
-    rng = np.random.default_rng(7)
-    for _ in range(50):
-        z = rng.normal(scale=2.0, size=spec.state_size)
-        r, d = rng.normal(), rng.normal()
-        dz = np.empty_like(z)
-        u, _ = closed_loop_rhs(z, r, loop.params, dz, d)
-        expected, u_ref, _ = numpy_rhs(z, r, d, spec)
-        assert u == pytest.approx(u_ref, rel=1e-13, abs=1e-13)
-        np.testing.assert_allclose(dz, expected, rtol=1e-12, atol=1e-12)
+    assert_rhs_matches_numpy(ml.LESSON_EXAMPLE.replace(**changes), draws=50, seed=7)
 
 
 @pytest.mark.parametrize("solver", ["rk4", "rk45"])
